@@ -1,0 +1,1 @@
+//! Textual form of the IR (`wrinkle check --emit ir`).

@@ -1,0 +1,1 @@
+//! Wrinkle runtime.
