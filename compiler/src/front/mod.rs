@@ -1,5 +1,10 @@
 //! Front end: lexer, parser, AST, semantic analysis, lowering to IR.
-#[allow(clippy::all, unused)]
-mod grammar {
-    include!(concat!(env!("OUT_DIR"), "/grammar.rs"));
-}
+pub mod ast;
+pub mod lexer;
+pub mod parser;
+
+lalrpop_util::lalrpop_mod!(
+    #[allow(clippy::all, clippy::pedantic, unused)]
+    grammar,
+    "/front/grammar.rs"
+);

@@ -521,9 +521,13 @@ pub struct Module {
 impl Module {
     /// The entry points present, in a fixed order.
     pub fn functions(&self) -> impl Iterator<Item = &Function> {
-        [Some(&self.height), Some(&self.height_grad), self.albedo.as_ref()]
-            .into_iter()
-            .flatten()
+        [
+            Some(&self.height),
+            Some(&self.height_grad),
+            self.albedo.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
     }
 }
 

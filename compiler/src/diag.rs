@@ -1,0 +1,216 @@
+//! Diagnostics as data, and their rustc-style rendering.
+//!
+//! Every phase reports [`Diagnostic`]s carrying spans; nothing prints. Spans
+//! are byte offsets into one virtual address space: the user's file starts at
+//! 0 and each prelude file at its own base ([`PRELUDE_BASE`] and up), so a span
+//! alone says which file it points into.
+
+use crate::ir::Span;
+use codespan_reporting::diagnostic as cs;
+use codespan_reporting::files::SimpleFiles;
+use codespan_reporting::term;
+
+/// Where the first prelude file's spans start in the virtual address space.
+pub const PRELUDE_BASE: u32 = 1 << 30;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    pub span: Span,
+    pub message: String,
+    /// The primary label is the one the `-->` location points at.
+    pub primary: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub message: String,
+    pub labels: Vec<Label>,
+    /// Trailing `help: …` lines.
+    pub help: Vec<String>,
+    /// Trailing `note: …` lines.
+    pub notes: Vec<String>,
+}
+
+impl Diagnostic {
+    pub fn error(message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Error,
+            message: message.into(),
+            labels: vec![Label {
+                span,
+                message: label.into(),
+                primary: true,
+            }],
+            help: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn with_secondary(mut self, span: Span, label: impl Into<String>) -> Self {
+        self.labels.push(Label {
+            span,
+            message: label.into(),
+            primary: false,
+        });
+        self
+    }
+
+    pub fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help.push(help.into());
+        self
+    }
+
+    pub fn with_note(mut self, note: impl Into<String>) -> Self {
+        self.notes.push(note.into());
+        self
+    }
+
+    /// The primary span, if any.
+    pub fn span(&self) -> Option<Span> {
+        self.labels
+            .iter()
+            .find(|l| l.primary)
+            .or(self.labels.first())
+            .map(|l| l.span)
+    }
+}
+
+/// A source file known to the renderer.
+#[derive(Clone, Debug)]
+pub struct SourceFile {
+    pub name: String,
+    pub text: String,
+    /// Offset of this file's first byte in the virtual span space.
+    pub base: u32,
+}
+
+/// The files spans can point into: the user's, then the prelude's.
+#[derive(Clone, Debug, Default)]
+pub struct SourceMap {
+    pub files: Vec<SourceFile>,
+}
+
+impl SourceMap {
+    pub fn new(name: &str, text: &str) -> Self {
+        let mut map = SourceMap::default();
+        map.add(name, text, 0);
+        map
+    }
+
+    pub fn add(&mut self, name: &str, text: &str, base: u32) {
+        self.files.push(SourceFile {
+            name: name.to_string(),
+            text: text.to_string(),
+            base,
+        });
+    }
+
+    /// The file a span points into and the span relative to that file.
+    pub fn locate(&self, span: Span) -> Option<(usize, std::ops::Range<usize>)> {
+        let (index, file) = self
+            .files
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.base <= span.start)
+            .max_by_key(|(_, f)| f.base)?;
+        let start = (span.start - file.base) as usize;
+        let end = ((span.end.max(span.start) - file.base) as usize).min(file.text.len());
+        Some((index, start.min(end)..end))
+    }
+
+    /// 1-based line and column (in characters) of a span's start.
+    pub fn line_col(&self, span: Span) -> Option<(String, usize, usize)> {
+        let (index, range) = self.locate(span)?;
+        let file = self.files.get(index)?;
+        let before = file.text.get(..range.start)?;
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let col = before.get(line_start..)?.chars().count() + 1;
+        Some((file.name.clone(), line, col))
+    }
+}
+
+/// Renders diagnostics like rustc: `error: …`, `--> file:line:col`, the
+/// source line with the span underlined, then help and notes.
+pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
+    let mut files = SimpleFiles::new();
+    let ids: Vec<usize> = sources
+        .files
+        .iter()
+        .map(|f| files.add(f.name.clone(), f.text.clone()))
+        .collect();
+    let config = term::Config::default();
+    let mut out = String::new();
+    for d in diagnostics {
+        let mut diag = match d.severity {
+            Severity::Error => cs::Diagnostic::error(),
+            Severity::Warning => cs::Diagnostic::warning(),
+        }
+        .with_message(d.message.clone());
+        let mut labels = Vec::new();
+        for label in &d.labels {
+            if let Some((index, range)) = sources.locate(label.span)
+                && let Some(&id) = ids.get(index)
+            {
+                let style = if label.primary {
+                    cs::LabelStyle::Primary
+                } else {
+                    cs::LabelStyle::Secondary
+                };
+                labels.push(cs::Label::new(style, id, range).with_message(label.message.clone()));
+            }
+        }
+        diag = diag.with_labels(labels);
+        let notes: Vec<String> = d
+            .help
+            .iter()
+            .map(|h| format!("help: {h}"))
+            .chain(d.notes.iter().map(|n| format!("note: {n}")))
+            .collect();
+        diag = diag.with_notes(notes);
+        match term::emit_into_string(&config, &files, &diag) {
+            Ok(text) => out.push_str(&text),
+            Err(_) => {
+                // A span the files cannot resolve: still say what went wrong.
+                out.push_str(&format!("error: {}\n", d.message));
+            }
+        }
+    }
+    out
+}
+
+/// Edit distance for "did you mean" hints.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev.get(j).copied().unwrap_or(0) + usize::from(ca != *cb);
+            let del = prev.get(j + 1).copied().unwrap_or(0) + 1;
+            let ins = cur.get(j).copied().unwrap_or(0) + 1;
+            cur.push(sub.min(del).min(ins));
+        }
+        prev = cur;
+    }
+    prev.last().copied().unwrap_or(0)
+}
+
+/// The closest candidate to `name`, if it is close enough to be a typo.
+pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (name.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .filter(|c| *c != name)
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, c)| (*d, c.len()))
+        .map(|(_, c)| c)
+}
