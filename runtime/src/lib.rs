@@ -1,1 +1,3 @@
-//! Wrinkle runtime.
+//! Wrinkle runtime: the Cranelift JIT host (and, from other modules, the software renderer).
+
+pub mod jit;

@@ -1,0 +1,594 @@
+//! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
+//!
+//! The kernels are the classic Cephes single-precision ones (Moshier):
+//! Cody–Waite range reduction followed by a short minimax polynomial, with
+//! lanes combined by masks instead of branches. `pow` needs more precision
+//! in `y·log2|x|` than f32 offers, so that product is formed in `f64x2`
+//! halves. Special values (±0, ±inf, NaN, out-of-domain) follow C / Rust
+//! `f32` semantics, checked lane by lane with compare + select.
+//!
+//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): a few
+//! ulp everywhere; `sin/cos/tan` reduce exactly for `|x| < ~1.6e6` (the
+//! multiples of π/2 are split into 4-bit pieces so `k·piece` is exact).
+
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
+use cranelift_codegen::ir::{InstBuilder, Value, types};
+
+use super::emit::{Emit, F32X4, I32X4};
+
+const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
+const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
+const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
+const PI: f32 = std::f32::consts::PI;
+const LOG2_E: f32 = std::f32::consts::LOG2_E;
+const LN_2: f32 = std::f32::consts::LN_2;
+const SQRT_2: f32 = std::f32::consts::SQRT_2;
+
+/// π/2 as a sum of f32 pieces: five of at most 4 significant bits (so `k·p`
+/// is exact for |k| < 2^20) and a full-precision tail.
+const PIO2_PIECES: [u32; 6] = [
+    0x3fc0_0000, // 1.5
+    0x3d90_0000, // 0.0703125
+    0x39f0_0000, // 4.57763671875e-4
+    0x37d0_0000, // 2.47955322265625e-5
+    0x35a0_0000, // 1.1920928955078125e-6
+    0x33a2_2169, // 7.549790126404332e-8
+];
+
+/// ln 2 split for the exp reduction: the high part has 9 bits so `k·hi` is
+/// exact for the |k| ≤ 150 that matter.
+const LN2_HI: f32 = 0.693_359_375;
+const LN2_LO: f32 = -2.121_944_4e-4;
+
+const SIN_COEFFS: [f32; 3] = [-1.951_529_6e-4, 8.332_161e-3, -1.666_665_5e-1];
+const COS_COEFFS: [f32; 3] = [2.443_315_7e-5, -1.388_731_6e-3, 4.166_664_6e-2];
+const TAN_COEFFS: [f32; 6] = [
+    9.385_402e-3,
+    3.119_922_3e-3,
+    2.443_013_5e-2,
+    5.341_128e-2,
+    1.333_88e-1,
+    3.333_315_7e-1,
+];
+const ASIN_COEFFS: [f32; 5] = [
+    4.216_32e-2,
+    2.418_131_1e-2,
+    4.547_002_6e-2,
+    7.495_300_3e-2,
+    1.666_675_2e-1,
+];
+const ATAN_COEFFS: [f32; 4] = [8.053_745e-2, -1.387_768_5e-1, 1.997_771_1e-1, -3.333_295e-1];
+const EXP_COEFFS: [f32; 6] = [
+    1.987_569_1e-4,
+    1.398_2e-3,
+    8.333_452e-3,
+    4.166_579_6e-2,
+    1.666_666_5e-1,
+    5.000_000_1e-1,
+];
+const LOG_COEFFS: [f32; 9] = [
+    7.037_683_6e-2,
+    -1.151_461e-1,
+    1.167_699_9e-1,
+    -1.242_014_1e-1,
+    1.424_932_3e-1,
+    -1.666_805_8e-1,
+    2.000_071_4e-1,
+    -2.499_999_4e-1,
+    3.333_333_1e-1,
+];
+const SINH_COEFFS: [f32; 3] = [2.037_219_1e-4, 8.330_284e-3, 1.666_671_6e-1];
+const TANH_COEFFS: [f32; 5] = [
+    -5.704_988_7e-3,
+    2.063_908_9e-2,
+    -5.373_971_6e-2,
+    1.333_144_2e-1,
+    -3.333_328_2e-1,
+];
+
+impl Emit<'_> {
+    /// `x = k·π/2 + r` with |r| ≤ π/4 (plus rounding); returns `(r, k)`.
+    fn reduce_pio2(&mut self, x: Value) -> (Value, Value) {
+        let y = self.mul_k(x, FRAC_2_PI);
+        let (kf, k) = self.round_magic(y);
+        let mut r = x;
+        for bits in PIO2_PIECES {
+            let piece = self.fbits(bits);
+            let p = self.mul(kf, piece);
+            r = self.sub(r, p);
+        }
+        (r, k)
+    }
+
+    /// sin on [-π/4, π/4].
+    fn sin_kernel(&mut self, r: Value, z: Value) -> Value {
+        let p = self.poly(z, &SIN_COEFFS);
+        let rz = self.mul(r, z);
+        self.madd(rz, p, r)
+    }
+
+    /// cos on [-π/4, π/4].
+    fn cos_kernel(&mut self, z: Value) -> Value {
+        let p = self.poly(z, &COS_COEFFS);
+        let zz = self.mul(z, z);
+        let y = self.mul(p, zz);
+        let half_z = self.mul_k(z, 0.5);
+        let y = self.sub(y, half_z);
+        self.add_k(y, 1.0)
+    }
+
+    /// sin(r + k·π/2) from the reduced argument.
+    fn sin_quadrant(&mut self, r: Value, k: Value) -> Value {
+        let z = self.mul(r, r);
+        let s = self.sin_kernel(r, z);
+        let c = self.cos_kernel(z);
+        let one = self.i(1);
+        let odd_bit = self.and(k, one);
+        let zero = self.i(0);
+        let odd = self.icmp(IntCC::NotEqual, odd_bit, zero);
+        let v = self.sel(odd, c, s);
+        // Quadrants 2 and 3 negate: move bit 1 of k into the sign bit.
+        let two = self.i(2);
+        let neg_bit = self.and(k, two);
+        let sign = self.ishl(neg_bit, 30);
+        let sign = self.as_f(sign);
+        self.xor_sign(v, sign)
+    }
+
+    pub(super) fn sin(&mut self, x: Value) -> Value {
+        let (r, k) = self.reduce_pio2(x);
+        self.sin_quadrant(r, k)
+    }
+
+    pub(super) fn cos(&mut self, x: Value) -> Value {
+        let (r, k) = self.reduce_pio2(x);
+        let one = self.i(1);
+        let k = self.b.ins().iadd(k, one);
+        self.sin_quadrant(r, k)
+    }
+
+    pub(super) fn tan(&mut self, x: Value) -> Value {
+        let (r, k) = self.reduce_pio2(x);
+        let z = self.mul(r, r);
+        let p = self.poly(z, &TAN_COEFFS);
+        let rz = self.mul(r, z);
+        let t = self.madd(rz, p, r);
+        let minus_one = self.f(-1.0);
+        let cot = self.div(minus_one, t);
+        let one = self.i(1);
+        let odd_bit = self.and(k, one);
+        let zero = self.i(0);
+        let odd = self.icmp(IntCC::NotEqual, odd_bit, zero);
+        self.sel(odd, cot, t)
+    }
+
+    /// The shared asin kernel: for |x| ≤ 0.5 `asin(x)`; above, the half-angle
+    /// form on `s = sqrt((1-|x|)/2)`. Returns `(y, big)` where `y = asin(xx)`
+    /// of the chosen argument and `big` marks the half-angle lanes.
+    fn asin_parts(&mut self, x: Value, small_arg: Value) -> (Value, Value) {
+        let a = self.fabs(x);
+        let big = self.fcmp_k(FloatCC::GreaterThan, a, 0.5);
+        let one = self.f(1.0);
+        let one_minus = self.sub(one, a);
+        let z_big = self.mul_k(one_minus, 0.5);
+        let s = self.b.ins().sqrt(z_big);
+        let xx = self.sel(big, s, small_arg);
+        let sq = self.mul(small_arg, small_arg);
+        let z = self.sel(big, z_big, sq);
+        let p = self.poly(z, &ASIN_COEFFS);
+        let zx = self.mul(z, xx);
+        let y = self.madd(zx, p, xx);
+        (y, big)
+    }
+
+    pub(super) fn asin(&mut self, x: Value) -> Value {
+        let a = self.fabs(x);
+        let (y, big) = self.asin_parts(x, a);
+        let twice = self.add(y, y);
+        let pio2 = self.f(FRAC_PI_2);
+        let y_big = self.sub(pio2, twice);
+        let r = self.sel(big, y_big, y);
+        let sign = self.sign_of(x);
+        self.b.ins().bor(r, sign)
+    }
+
+    pub(super) fn acos(&mut self, x: Value) -> Value {
+        let (y, big) = self.asin_parts(x, x);
+        // |x| > 0.5: acos = 2·asin(s), mirrored for negative x.
+        let twice = self.add(y, y);
+        let pi = self.f(PI);
+        let mirrored = self.sub(pi, twice);
+        let neg = self.fcmp_k(FloatCC::LessThan, x, 0.0);
+        let r_big = self.sel(neg, mirrored, twice);
+        // |x| ≤ 0.5: acos = π/2 - asin(x).
+        let pio2 = self.f(FRAC_PI_2);
+        let r_small = self.sub(pio2, y);
+        self.sel(big, r_big, r_small)
+    }
+
+    /// atan of `a ≥ 0` (or NaN).
+    fn atan_nonneg(&mut self, a: Value) -> Value {
+        let t1 = self.fcmp_k(FloatCC::GreaterThan, a, 2.414_213_6);
+        let t2 = self.fcmp_k(FloatCC::GreaterThan, a, 0.414_213_57);
+        let minus_one = self.f(-1.0);
+        let inv = self.div(minus_one, a);
+        let am1 = self.add_k(a, -1.0);
+        let ap1 = self.add_k(a, 1.0);
+        let frac = self.div(am1, ap1);
+        let xr = self.sel(t2, frac, a);
+        let xr = self.sel(t1, inv, xr);
+        let zero = self.f(0.0);
+        let pio4 = self.f(FRAC_PI_4);
+        let pio2 = self.f(FRAC_PI_2);
+        let y0 = self.sel(t2, pio4, zero);
+        let y0 = self.sel(t1, pio2, y0);
+        let z = self.mul(xr, xr);
+        let p = self.poly(z, &ATAN_COEFFS);
+        let zx = self.mul(z, xr);
+        let y = self.madd(zx, p, xr);
+        self.add(y0, y)
+    }
+
+    pub(super) fn atan(&mut self, x: Value) -> Value {
+        let a = self.fabs(x);
+        let y = self.atan_nonneg(a);
+        let sign = self.sign_of(x);
+        self.b.ins().bor(y, sign)
+    }
+
+    /// `atan2(y, x)` with C semantics for zeros, infinities and NaN.
+    pub(super) fn atan2(&mut self, y: Value, x: Value) -> Value {
+        let ax = self.fabs(x);
+        let ay = self.fabs(y);
+        let swap = self.fcmp(FloatCC::GreaterThan, ay, ax);
+        let num = self.sel(swap, ax, ay);
+        let den = self.sel(swap, ay, ax);
+        let ratio = self.div(num, den);
+        // 0/0 → 0 (atan2(±0, ±0)); inf/inf → 1 (the diagonal quadrants).
+        let den_zero = self.fcmp_k(FloatCC::Equal, den, 0.0);
+        let ratio = self.sel_k(den_zero, 0.0, ratio);
+        let x_inf = self.is_inf(x);
+        let y_inf = self.is_inf(y);
+        let both_inf = self.and(x_inf, y_inf);
+        let ratio = self.sel_k(both_inf, 1.0, ratio);
+        let t = self.atan_nonneg(ratio);
+        let pio2 = self.f(FRAC_PI_2);
+        let t_swapped = self.sub(pio2, t);
+        let t = self.sel(swap, t_swapped, t);
+        // A negative x (including -0) reflects into the left half-plane.
+        let xi = self.as_i(x);
+        let x_neg = self.sshr(xi, 31);
+        let pi = self.f(PI);
+        let t_left = self.sub(pi, t);
+        let t = self.sel(x_neg, t_left, t);
+        let sign = self.sign_of(y);
+        let r = self.b.ins().bor(t, sign);
+        let x_nan = self.is_nan(x);
+        let y_nan = self.is_nan(y);
+        let any_nan = self.or(x_nan, y_nan);
+        let nan = self.f(f32::NAN);
+        self.sel(any_nan, nan, r)
+    }
+
+    /// `2^k · p` for an `i32x4` `k` in [-252, 254], in two steps so that
+    /// neither factor leaves the normal range (results may be subnormal).
+    fn scale_pow2(&mut self, p: Value, k: Value) -> Value {
+        let k1 = self.sshr(k, 1);
+        let k2 = self.b.ins().isub(k, k1);
+        let s1 = self.pow2i(k1);
+        let s2 = self.pow2i(k2);
+        let p = self.mul(p, s1);
+        self.mul(p, s2)
+    }
+
+    /// e^r for |r| ≤ ln2/2 (a little more is fine).
+    fn exp_kernel(&mut self, r: Value) -> Value {
+        let p = self.poly(r, &EXP_COEFFS);
+        let z = self.mul(r, r);
+        let y = self.madd(p, z, r);
+        self.add_k(y, 1.0)
+    }
+
+    /// Clamps to [lo, hi] by compare + select, leaving NaN lanes NaN.
+    fn clamp_keep_nan(&mut self, x: Value, lo: f32, hi: f32) -> Value {
+        let above = self.fcmp_k(FloatCC::GreaterThan, x, hi);
+        let x = self.sel_k(above, hi, x);
+        let below = self.fcmp_k(FloatCC::LessThan, x, lo);
+        self.sel_k(below, lo, x)
+    }
+
+    pub(super) fn exp(&mut self, x: Value) -> Value {
+        // Beyond these e^x is inf or 0 in f32; clamping keeps k in range.
+        let x = self.clamp_keep_nan(x, -104.0, 89.0);
+        let y = self.mul_k(x, LOG2_E);
+        let (kf, k) = self.round_magic(y);
+        let hi = self.mul_k(kf, LN2_HI);
+        let r = self.sub(x, hi);
+        let lo = self.mul_k(kf, LN2_LO);
+        let r = self.sub(r, lo);
+        let p = self.exp_kernel(r);
+        self.scale_pow2(p, k)
+    }
+
+    pub(super) fn exp2(&mut self, x: Value) -> Value {
+        let x = self.clamp_keep_nan(x, -151.0, 129.0);
+        let (kf, k) = self.round_magic(x);
+        let r = self.sub(x, kf);
+        let r = self.mul_k(r, LN_2);
+        let p = self.exp_kernel(r);
+        self.scale_pow2(p, k)
+    }
+
+    /// `x = m · 2^e` with `m` in [√½, √2) for positive finite `x`
+    /// (subnormals included); returns `(e: i32x4, m: f32x4)`.
+    fn frexp(&mut self, x: Value) -> (Value, Value) {
+        let tiny = self.fcmp_k(FloatCC::LessThan, x, f32::MIN_POSITIVE);
+        let scaled = self.mul_k(x, 8_388_608.0); // 2^23
+        let xs = self.sel(tiny, scaled, x);
+        let bias = self.i(127);
+        let bias_tiny = self.i(127 + 23);
+        let bias = self.sel(tiny, bias_tiny, bias);
+        let bits = self.as_i(xs);
+        let exp_bits = self.ushr(bits, 23);
+        let mask = self.i(0xff);
+        let exp_bits = self.and(exp_bits, mask);
+        let e = self.b.ins().isub(exp_bits, bias);
+        let mant_mask = self.i(0x007f_ffff);
+        let mant = self.and(bits, mant_mask);
+        let one_bits = self.i(0x3f80_0000);
+        let m = self.or(mant, one_bits);
+        let m = self.as_f(m);
+        let big = self.fcmp_k(FloatCC::GreaterThan, m, SQRT_2);
+        let half = self.mul_k(m, 0.5);
+        let m = self.sel(big, half, m);
+        // `big` lanes are all ones (-1): subtracting adds one to e.
+        let e = self.b.ins().isub(e, big);
+        (e, m)
+    }
+
+    /// `(f, e, z, y)` of Cephes logf: `log(1+f) = f + y - z/2` with `z = f²`.
+    fn log_parts(&mut self, x: Value) -> (Value, Value, Value, Value) {
+        let (e, m) = self.frexp(x);
+        let f = self.add_k(m, -1.0);
+        let ef = self.b.ins().fcvt_from_sint(F32X4, e);
+        let z = self.mul(f, f);
+        let p = self.poly(f, &LOG_COEFFS);
+        let pf = self.mul(p, f);
+        let y = self.mul(pf, z);
+        (f, ef, z, y)
+    }
+
+    /// log/log2 special values: 0 → -inf, negative → NaN, inf → inf, NaN → NaN.
+    fn log_specials(&mut self, x: Value, r: Value) -> Value {
+        let zero = self.fcmp_k(FloatCC::Equal, x, 0.0);
+        let r = self.sel_k(zero, f32::NEG_INFINITY, r);
+        let neg = self.fcmp_k(FloatCC::LessThan, x, 0.0);
+        let r = self.sel_k(neg, f32::NAN, r);
+        let inf = self.fcmp_k(FloatCC::Equal, x, f32::INFINITY);
+        let r = self.sel_k(inf, f32::INFINITY, r);
+        let nan = self.is_nan(x);
+        self.sel(nan, x, r)
+    }
+
+    pub(super) fn log(&mut self, x: Value) -> Value {
+        let (f, ef, z, y) = self.log_parts(x);
+        let lo = self.f(LN2_LO);
+        let y = self.madd(ef, lo, y);
+        let half_z = self.mul_k(z, 0.5);
+        let y = self.sub(y, half_z);
+        let r = self.add(f, y);
+        let hi = self.f(LN2_HI);
+        let r = self.madd(ef, hi, r);
+        self.log_specials(x, r)
+    }
+
+    pub(super) fn log2(&mut self, x: Value) -> Value {
+        let (f, ef, z, y) = self.log_parts(x);
+        let half_z = self.mul_k(z, 0.5);
+        let y = self.sub(y, half_z);
+        let l = self.add(f, y);
+        // Exact powers of two give f = 0, so the result is exactly e.
+        let l = self.mul_k(l, LOG2_E);
+        let r = self.add(l, ef);
+        self.log_specials(x, r)
+    }
+
+    /// Lanes 0,1 (`high = false`) or 2,3 of an `f32x4` widened to `f64x2`.
+    fn promote_half(&mut self, x: Value, high: bool) -> Value {
+        let src = if high {
+            let bytes = self.cast_lanes(types::I8X16, x);
+            let mut mask = [0u8; 16];
+            for (i, m) in mask.iter_mut().enumerate() {
+                *m = 8 + (i % 8) as u8;
+            }
+            let imm = super::emit::shuffle_mask(&mut self.b, mask);
+            let moved = self.b.ins().shuffle(bytes, bytes, imm);
+            self.cast_lanes(F32X4, moved)
+        } else {
+            x
+        };
+        self.b.ins().fvpromote_low(src)
+    }
+
+    /// Two `f64x2` halves narrowed back into one `f32x4`.
+    fn demote_pair(&mut self, lo: Value, hi: Value) -> Value {
+        let lo = self.b.ins().fvdemote(lo);
+        let hi = self.b.ins().fvdemote(hi);
+        let lo_b = self.cast_lanes(types::I8X16, lo);
+        let hi_b = self.cast_lanes(types::I8X16, hi);
+        let mut mask = [0u8; 16];
+        for (i, m) in mask.iter_mut().enumerate() {
+            *m = if i < 8 { i as u8 } else { 16 + (i - 8) as u8 };
+        }
+        let imm = super::emit::shuffle_mask(&mut self.b, mask);
+        let joined = self.b.ins().shuffle(lo_b, hi_b, imm);
+        self.cast_lanes(F32X4, joined)
+    }
+
+    /// `t = y·log2(m·2^e)` in f64 for one half, split as `(round(t), t - round(t))`
+    /// after clamping `t` to [-300, 300] (NaN stays NaN).
+    fn pow_exponent_half(&mut self, m: Value, e: Value, y: Value) -> (Value, Value) {
+        let one = self.d(1.0);
+        let num = self.b.ins().fsub(m, one);
+        let den = self.b.ins().fadd(m, one);
+        let s = self.b.ins().fdiv(num, den);
+        let s2 = self.b.ins().fmul(s, s);
+        // ln m = 2s(1 + s²/3 + s⁴/5 + …); |s| ≤ 0.172 so six terms reach 1e-11.
+        let mut acc = self.d(1.0 / 11.0);
+        for k in [9.0, 7.0, 5.0, 3.0, 1.0] {
+            let c = self.d(1.0 / k);
+            let t = self.b.ins().fmul(acc, s2);
+            acc = self.b.ins().fadd(t, c);
+        }
+        let two_s = self.b.ins().fadd(s, s);
+        let ln_m = self.b.ins().fmul(two_s, acc);
+        let log2e = self.d(std::f64::consts::LOG2_E);
+        let l2m = self.b.ins().fmul(ln_m, log2e);
+        let l2 = self.b.ins().fadd(l2m, e);
+        let t = self.b.ins().fmul(y, l2);
+        let hi = self.d(300.0);
+        let above = self.b.ins().fcmp(FloatCC::GreaterThan, t, hi);
+        let t = self.sel(above, hi, t);
+        let lo = self.d(-300.0);
+        let below = self.b.ins().fcmp(FloatCC::LessThan, t, lo);
+        let t = self.sel(below, lo, t);
+        let k = self.b.ins().nearest(t);
+        let r = self.b.ins().fsub(t, k);
+        (k, r)
+    }
+
+    /// C99 `pow` (Rust `f32::powf`).
+    pub(super) fn pow(&mut self, x: Value, y: Value) -> Value {
+        let ax = self.fabs(x);
+        let (e, m) = self.frexp(ax);
+        let ef = self.b.ins().fcvt_from_sint(F32X4, e);
+        let mut ks = [x; 2];
+        let mut rs = [x; 2];
+        for (half, high) in [false, true].into_iter().enumerate() {
+            let mh = self.promote_half(m, high);
+            let eh = self.promote_half(ef, high);
+            let yh = self.promote_half(y, high);
+            let (k, r) = self.pow_exponent_half(mh, eh, yh);
+            ks[half] = k;
+            rs[half] = r;
+        }
+        let kf = self.demote_pair(ks[0], ks[1]);
+        let r = self.demote_pair(rs[0], rs[1]);
+        let (_, k) = self.round_magic(kf);
+        let r = self.mul_k(r, LN_2);
+        let p = self.exp_kernel(r);
+        // |k| ≤ 300 overflows/underflows f32 anyway; cap for scale_pow2.
+        let cap_hi = self.i(254);
+        let cap_lo = self.i(-252);
+        let k = self.b.ins().smin(k, cap_hi);
+        let k = self.b.ins().smax(k, cap_lo);
+        let mag = self.scale_pow2(p, k);
+
+        // Zero and infinite bases by the sign of y.
+        let y_pos = self.fcmp_k(FloatCC::GreaterThan, y, 0.0);
+        let zero = self.f(0.0);
+        let inf = self.f(f32::INFINITY);
+        let zero_base = self.fcmp_k(FloatCC::Equal, ax, 0.0);
+        let on_zero = self.sel(y_pos, zero, inf);
+        let mag = self.sel(zero_base, on_zero, mag);
+        let inf_base = self.fcmp_k(FloatCC::Equal, ax, f32::INFINITY);
+        let on_inf = self.sel(y_pos, inf, zero);
+        let mag = self.sel(inf_base, on_inf, mag);
+
+        // Negative bases: odd integer exponents keep the sign; non-integer
+        // exponents of a finite negative base are NaN.
+        let ty = self.b.ins().trunc(y);
+        let y_int = self.fcmp(FloatCC::Equal, ty, y);
+        let ay = self.fabs(y);
+        let y_small = self.fcmp_k(FloatCC::LessThan, ay, 16_777_216.0);
+        let yi = self.b.ins().fcvt_to_sint_sat(I32X4, y);
+        let one_i = self.i(1);
+        let low_bit = self.and(yi, one_i);
+        let zero_i = self.i(0);
+        let odd_bit = self.icmp(IntCC::NotEqual, low_bit, zero_i);
+        let y_odd = self.and(y_int, y_small);
+        let y_odd = self.and(y_odd, odd_bit);
+        let xi = self.as_i(x);
+        let x_signed = self.sshr(xi, 31);
+        let flip = self.and(x_signed, y_odd);
+        let neg_mag = self.fneg(mag);
+        let r = self.sel(flip, neg_mag, mag);
+        let x_neg = self.fcmp_k(FloatCC::LessThan, x, 0.0);
+        let x_finite_neg = self.and_not(x_neg, inf_base);
+        let bad = self.and_not(x_finite_neg, y_int);
+        let nan = self.f(f32::NAN);
+        let r = self.sel(bad, nan, r);
+        let x_nan = self.is_nan(x);
+        let y_nan = self.is_nan(y);
+        let any_nan = self.or(x_nan, y_nan);
+        let r = self.sel(any_nan, nan, r);
+
+        // pow(x, ±0) = pow(1, y) = pow(-1, ±inf) = 1, even for NaN operands.
+        let y_zero = self.fcmp_k(FloatCC::Equal, y, 0.0);
+        let x_one = self.fcmp_k(FloatCC::Equal, x, 1.0);
+        let x_minus_one = self.fcmp_k(FloatCC::Equal, x, -1.0);
+        let y_inf = self.fcmp_k(FloatCC::Equal, ay, f32::INFINITY);
+        let minus_one_inf = self.and(x_minus_one, y_inf);
+        let is_one = self.or(y_zero, x_one);
+        let is_one = self.or(is_one, minus_one_inf);
+        self.sel_k(is_one, 1.0, r)
+    }
+
+    /// e^|x| as `(e, scale)` with `e·scale = e^|x| / 2`, shifting the exponent
+    /// by one for |x| > 88 so that sinh/cosh stay finite up to their own
+    /// overflow (e^x overflows before e^x / 2 does).
+    fn half_exp_abs(&mut self, x: Value) -> (Value, Value) {
+        let a = self.fabs(x);
+        let big = self.fcmp_k(FloatCC::GreaterThan, a, 88.0);
+        let shifted = self.add_k(a, -1.0);
+        let arg = self.sel(big, shifted, a);
+        let e = self.exp(arg);
+        let half = self.f(0.5);
+        let half_e = self.f(std::f32::consts::E * 0.5);
+        let scale = self.sel(big, half_e, half);
+        (e, scale)
+    }
+
+    pub(super) fn sinh(&mut self, x: Value) -> Value {
+        let a = self.fabs(x);
+        let small = self.fcmp_k(FloatCC::LessThan, a, 1.0);
+        let z = self.mul(x, x);
+        let p = self.poly(z, &SINH_COEFFS);
+        let xz = self.mul(x, z);
+        let s_small = self.madd(xz, p, x);
+        let (e, scale) = self.half_exp_abs(x);
+        let half = self.f(0.5);
+        let inv = self.div(half, e);
+        let pos = self.mul(e, scale);
+        let s_large = self.sub(pos, inv);
+        let sign = self.sign_of(x);
+        let s_large = self.b.ins().bor(s_large, sign);
+        self.sel(small, s_small, s_large)
+    }
+
+    pub(super) fn cosh(&mut self, x: Value) -> Value {
+        let (e, scale) = self.half_exp_abs(x);
+        let half = self.f(0.5);
+        let inv = self.div(half, e);
+        self.madd(e, scale, inv)
+    }
+
+    pub(super) fn tanh(&mut self, x: Value) -> Value {
+        let a = self.fabs(x);
+        let small = self.fcmp_k(FloatCC::LessThan, a, 0.625);
+        let z = self.mul(x, x);
+        let p = self.poly(z, &TANH_COEFFS);
+        let xz = self.mul(x, z);
+        let t_small = self.madd(xz, p, x);
+        let two_a = self.add(a, a);
+        let e = self.exp(two_a);
+        let ep1 = self.add_k(e, 1.0);
+        let two = self.f(2.0);
+        let q = self.div(two, ep1);
+        let one = self.f(1.0);
+        let t_large = self.sub(one, q);
+        let sign = self.sign_of(x);
+        let t_large = self.b.ins().bor(t_large, sign);
+        self.sel(small, t_small, t_large)
+    }
+}

@@ -1,0 +1,102 @@
+//! Cranelift back end: lowers one flat [`ir::Function`] to a SIMD kernel.
+//!
+//! The kernel has the C signature
+//! `fn(n: i64, u: *const f32, v: *const f32, params: *const u32, out: *const *mut f32)`
+//! and evaluates the function at `n` points (`n` a multiple of 4), four per
+//! `f32x4` iteration. `params` holds the words of [`ir::ParamValues::words`];
+//! `out` points at `ret_ty.width()` output arrays (structure of arrays).
+//!
+//! Language values are structure-of-arrays too: a `vecN` is N `f32x4` SSA
+//! values, an `int` an `i32x4`, a `bool` an `i32x4` lane mask (all ones or
+//! zero). Control flow whose condition differs between lanes is predicated
+//! (see [`translate`]); transcendental functions are inline polynomials
+//! (see [`math`]), so the kernel never calls out.
+//!
+//! This module only builds Cranelift IR; compiling and running it is the
+//! runtime's job (`wrinkle_runtime::jit`).
+
+mod emit;
+mod math;
+mod translate;
+mod uniform;
+
+use std::fmt;
+
+use cranelift_codegen::ir::{self as clif, AbiParam, Signature, types};
+use cranelift_codegen::isa::{CallConv, TargetFrontendConfig};
+
+use crate::ir;
+
+pub use translate::FunctionTranslator;
+
+/// Lanes processed per kernel iteration (the `n` passed to a kernel must be a
+/// multiple of this).
+pub const LANES: usize = 4;
+
+/// Why a function could not be lowered (the IR broke a rule the verifier
+/// checks, or used a construct this back end does not support).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ClifError {
+    pub message: String,
+}
+
+impl ClifError {
+    pub(crate) fn new(message: impl Into<String>) -> Self {
+        ClifError {
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for ClifError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "cranelift lowering: {}", self.message)
+    }
+}
+
+impl std::error::Error for ClifError {}
+
+/// Target capabilities the lowering depends on (read from the ISA flags by
+/// the caller, so this crate stays independent of the host).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Features {
+    /// Emit fused multiply-add for polynomial evaluation and `fma`. Only
+    /// sound when the target has native vector FMA (x86: FMA and AVX);
+    /// otherwise Cranelift would fall back to a per-lane libcall.
+    pub fma: bool,
+}
+
+impl Features {
+    /// The conservative baseline: no FMA.
+    pub const BASELINE: Features = Features { fma: false };
+}
+
+/// The kernel signature for `call_conv` (use the host's `extern "C"`
+/// convention, e.g. `CallConv::SystemV` on x86-64 Linux).
+pub fn kernel_signature(call_conv: CallConv) -> Signature {
+    let mut sig = Signature::new(call_conv);
+    sig.params.push(AbiParam::new(types::I64)); // n
+    sig.params.push(AbiParam::new(types::I64)); // u
+    sig.params.push(AbiParam::new(types::I64)); // v
+    sig.params.push(AbiParam::new(types::I64)); // params
+    sig.params.push(AbiParam::new(types::I64)); // out
+    sig
+}
+
+/// Lowers `function` (whose params are `params`) into `target`, which must be
+/// an empty function whose signature is [`kernel_signature`]. `frontend` is
+/// the target ISA's `frontend_config()`.
+pub fn translate_function(
+    function: &ir::Function,
+    params: &[ir::Param],
+    features: Features,
+    frontend: TargetFrontendConfig,
+    target: &mut clif::Function,
+) -> Result<(), ClifError> {
+    let mut ctx = cranelift_frontend::FunctionBuilderContext::new();
+    let builder = cranelift_frontend::FunctionBuilder::new(target, &mut ctx);
+    FunctionTranslator::new(builder, function, params, features)?.translate(frontend)
+}
+
+#[cfg(test)]
+mod tests;

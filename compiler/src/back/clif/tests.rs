@@ -1,0 +1,1 @@
+//! Lowering tests: hand-built IR must produce Cranelift IR that passes the verifier.

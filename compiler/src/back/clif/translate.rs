@@ -1,0 +1,924 @@
+//! [`FunctionTranslator`]: one IR function → one Cranelift kernel.
+//!
+//! Layout of the generated function:
+//! ```text
+//! entry:      load output pointers and the params used, splat them
+//! preheader:  (constant splats are inserted here) jump header(0)
+//! header(i):  brif i < n, body, exit
+//! body:       load u[i..i+4], v[i..i+4]; the IR body; store results;
+//!             jump header(i + 4)
+//! exit:       return
+//! ```
+//!
+//! Control flow is lowered SIMD-style. A *mask* (an `i32x4`, or `None` for
+//! "all four lanes") says which lanes are live; stores to locals under a
+//! mask become `bitselect(mask, new, old)`. An `if` whose condition is
+//! uniform (see [`super::uniform`]) is an ordinary branch; otherwise both
+//! arms run under `mask & cond` / `mask & !cond`, each skipped when its mask
+//! has no lane set (`vany_true`), which is what makes the front end's
+//! `if !done { … }` guards for early returns cheap. A loop with per-lane
+//! bounds runs the largest live trip count with a per-iteration lane mask.
+
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
+use cranelift_codegen::ir::{InstBuilder, MemFlagsData, Value, types};
+use cranelift_codegen::isa::TargetFrontendConfig;
+use cranelift_frontend::{FunctionBuilder, Variable};
+
+use super::emit::{Emit, F32X4, I32X4};
+use super::uniform::Uniformity;
+use super::{ClifError, Features};
+use crate::ir::{
+    self, BinaryOp, Builtin, ExprId, ExprKind, Literal, LocalId, MAX_LOOP_ITERATIONS, Stmt, Type,
+    UnaryOp,
+};
+use crate::numeric;
+
+/// The SIMD components of one language value (1 to 4 vectors).
+type Comps = Vec<Value>;
+
+/// Lowers one [`ir::Function`] with a Cranelift [`FunctionBuilder`].
+pub struct FunctionTranslator<'a, 'f> {
+    e: Emit<'a>,
+    function: &'f ir::Function,
+    params: &'f [ir::Param],
+    uniform: Uniformity,
+    /// The value of each expression once its `Eval` has been translated.
+    values: Vec<Option<Comps>>,
+    /// One Cranelift variable per component of each local.
+    locals: Vec<Vec<Variable>>,
+    /// Splatted param components, loaded once before the point loop.
+    param_values: Vec<Option<Comps>>,
+    /// This iteration's `u` and `v`.
+    args: Vec<Value>,
+}
+
+fn err<T>(message: impl Into<String>) -> Result<T, ClifError> {
+    Err(ClifError::new(message))
+}
+
+/// The SIMD vector type holding one component of `ty`.
+fn lane_type(ty: Type) -> types::Type {
+    if ty.is_floatlike() { F32X4 } else { I32X4 }
+}
+
+impl<'a, 'f> FunctionTranslator<'a, 'f> {
+    pub fn new(
+        builder: FunctionBuilder<'a>,
+        function: &'f ir::Function,
+        params: &'f [ir::Param],
+        features: Features,
+    ) -> Result<Self, ClifError> {
+        let mut e = Emit::new(builder, features);
+        let locals = function
+            .locals
+            .iter()
+            .map(|local| {
+                (0..local.ty.width())
+                    .map(|_| e.b.declare_var(lane_type(local.ty)))
+                    .collect()
+            })
+            .collect();
+        Ok(FunctionTranslator {
+            e,
+            function,
+            params,
+            uniform: Uniformity::analyze(function),
+            values: vec![None; function.exprs.len()],
+            locals,
+            param_values: vec![None; params.len()],
+            args: Vec::new(),
+        })
+    }
+
+    /// Emits the whole kernel and finalizes the builder.
+    pub fn translate(mut self, frontend: TargetFrontendConfig) -> Result<(), ClifError> {
+        let function = self.function;
+        let width = function.ret_ty.width();
+        let entry = self.e.b.create_block();
+        self.e.b.append_block_params_for_function_params(entry);
+        self.e.b.switch_to_block(entry);
+        self.e.b.seal_block(entry);
+        let block_params = self.e.b.block_params(entry).to_vec();
+        let [n, u_ptr, v_ptr, params_ptr, out_ptr] = block_params[..] else {
+            return err("kernel signature must have five parameters");
+        };
+
+        let flags = MemFlagsData::trusted().with_readonly();
+        let mut outs = Vec::with_capacity(width);
+        for c in 0..width {
+            let ptr = self
+                .e
+                .b
+                .ins()
+                .load(types::I64, flags, out_ptr, (8 * c) as i32);
+            outs.push(ptr);
+        }
+        self.load_params(params_ptr)?;
+
+        let preheader = self.e.b.create_block();
+        let header = self.e.b.create_block();
+        let body = self.e.b.create_block();
+        let exit = self.e.b.create_block();
+        self.e.b.ins().jump(preheader, &[]);
+        self.e.b.switch_to_block(preheader);
+        self.e.b.seal_block(preheader);
+        let zero = self.e.b.ins().iconst(types::I64, 0);
+        let anchor = self.e.b.ins().jump(header, &[zero.into()]);
+        self.e.set_const_anchor(anchor);
+
+        self.e.b.append_block_param(header, types::I64);
+        self.e.b.switch_to_block(header);
+        let i = self.e.b.block_params(header)[0];
+        let more = self.e.b.ins().icmp(IntCC::SignedLessThan, i, n);
+        self.e.b.ins().brif(more, body, &[], exit, &[]);
+
+        self.e.b.switch_to_block(body);
+        self.e.b.seal_block(body);
+        // Locals start at zero in every iteration, so no value flows around
+        // the point loop.
+        for (local, vars) in function.locals.iter().zip(self.locals.clone()) {
+            let zero = if local.ty.is_floatlike() {
+                self.e.f(0.0)
+            } else {
+                self.e.i(0)
+            };
+            for var in vars {
+                self.e.b.def_var(var, zero);
+            }
+        }
+        let offset = self.e.b.ins().ishl_imm_u(i, 2);
+        let data = MemFlagsData::new().with_notrap();
+        let u_addr = self.e.b.ins().iadd(u_ptr, offset);
+        let v_addr = self.e.b.ins().iadd(v_ptr, offset);
+        let u = self.e.b.ins().load(F32X4, data, u_addr, 0);
+        let v = self.e.b.ins().load(F32X4, data, v_addr, 0);
+        self.args = vec![u, v];
+
+        self.translate_block(&function.body, None)?;
+
+        let result = self.value(function.result)?;
+        if result.len() != width {
+            return err(format!(
+                "result has {} components, {} expected",
+                result.len(),
+                width
+            ));
+        }
+        for (out, value) in outs.iter().zip(result) {
+            if self.e.ty(value) != F32X4 {
+                return err("entry points must return float values");
+            }
+            let addr = self.e.b.ins().iadd(*out, offset);
+            self.e.b.ins().store(data, value, addr, 0);
+        }
+        let next = self.e.b.ins().iadd_imm_u(i, 4);
+        self.e.b.ins().jump(header, &[next.into()]);
+        self.e.b.seal_block(header);
+
+        self.e.b.switch_to_block(exit);
+        self.e.b.seal_block(exit);
+        self.e.b.ins().return_(&[]);
+        self.e.b.finalize(frontend);
+        Ok(())
+    }
+
+    /// Loads and splats every param the function reads.
+    fn load_params(&mut self, params_ptr: Value) -> Result<(), ClifError> {
+        let offsets = ir::param_word_offsets(self.params);
+        let mut used = vec![false; self.params.len()];
+        for expr in &self.function.exprs {
+            if let ExprKind::Param(p) = expr.kind {
+                match used.get_mut(p as usize) {
+                    Some(slot) => *slot = true,
+                    None => return err(format!("param {p} does not exist")),
+                }
+            }
+        }
+        let flags = MemFlagsData::trusted().with_readonly();
+        for (index, param) in self.params.iter().enumerate() {
+            if !used[index] {
+                continue;
+            }
+            let base = offsets.get(index).copied().unwrap_or(0);
+            let mut comps = Vec::with_capacity(param.ty.width());
+            for c in 0..param.ty.width() {
+                let at = (4 * (base + c)) as i32;
+                let value = match param.ty {
+                    Type::Bool => {
+                        let word = self.e.b.ins().load(types::I32, flags, params_ptr, at);
+                        let zero = self.e.b.ins().iconst(types::I32, 0);
+                        let set = self.e.b.ins().icmp(IntCC::NotEqual, word, zero);
+                        let wide = self.e.b.ins().sextend(types::I32, set);
+                        self.e.b.ins().splat(I32X4, wide)
+                    }
+                    Type::Int => {
+                        let word = self.e.b.ins().load(types::I32, flags, params_ptr, at);
+                        self.e.b.ins().splat(I32X4, word)
+                    }
+                    _ => {
+                        let word = self.e.b.ins().load(types::F32, flags, params_ptr, at);
+                        self.e.b.ins().splat(F32X4, word)
+                    }
+                };
+                comps.push(value);
+            }
+            self.param_values[index] = Some(comps);
+        }
+        Ok(())
+    }
+
+    fn value(&self, id: ExprId) -> Result<Comps, ClifError> {
+        match self.values.get(id.index()) {
+            Some(Some(v)) => Ok(v.clone()),
+            Some(None) => err(format!("expression {} used before its Eval", id.0)),
+            None => err(format!("expression {} does not exist", id.0)),
+        }
+    }
+
+    /// The single component of a scalar operand.
+    fn scalar(&self, id: ExprId) -> Result<Value, ClifError> {
+        let v = self.value(id)?;
+        match v[..] {
+            [x] => Ok(x),
+            _ => err(format!("expression {} is not a scalar", id.0)),
+        }
+    }
+
+    fn local_vars(&self, local: LocalId) -> Result<Vec<Variable>, ClifError> {
+        match self.locals.get(local.index()) {
+            Some(vars) => Ok(vars.clone()),
+            None => err(format!("local {} does not exist", local.0)),
+        }
+    }
+
+    fn translate_block(&mut self, block: &[Stmt], mask: Option<Value>) -> Result<(), ClifError> {
+        for stmt in block {
+            match stmt {
+                Stmt::Eval(id) => {
+                    let value = self.translate_expr(*id)?;
+                    if let Some(slot) = self.values.get_mut(id.index()) {
+                        *slot = Some(value);
+                    }
+                }
+                Stmt::Store { local, value } => {
+                    let value = self.value(*value)?;
+                    self.store(*local, &value, mask)?;
+                }
+                Stmt::If {
+                    cond,
+                    accept,
+                    reject,
+                    ..
+                } => self.translate_if(*cond, accept, reject, mask)?,
+                Stmt::Loop {
+                    counter,
+                    start,
+                    end,
+                    body,
+                    ..
+                } => self.translate_loop(*counter, *start, *end, body, mask)?,
+            }
+        }
+        Ok(())
+    }
+
+    fn store(
+        &mut self,
+        local: LocalId,
+        value: &[Value],
+        mask: Option<Value>,
+    ) -> Result<(), ClifError> {
+        let vars = self.local_vars(local)?;
+        if vars.len() != value.len() {
+            return err(format!("store to local {} has the wrong width", local.0));
+        }
+        for (var, new) in vars.into_iter().zip(value) {
+            let stored = match mask {
+                Some(m) => {
+                    let old = self.e.b.use_var(var);
+                    self.e.sel(m, *new, old)
+                }
+                None => *new,
+            };
+            self.e.b.def_var(var, stored);
+        }
+        Ok(())
+    }
+
+    fn translate_if(
+        &mut self,
+        cond: ExprId,
+        accept: &[Stmt],
+        reject: &[Stmt],
+        mask: Option<Value>,
+    ) -> Result<(), ClifError> {
+        let c = self.scalar(cond)?;
+        if self.uniform.is_uniform(cond) {
+            // Every lane agrees: branch on lane 0 and keep the current mask.
+            let lane = self.e.b.ins().extractlane(c, 0);
+            let then_block = self.e.b.create_block();
+            let else_block = self.e.b.create_block();
+            let merge = self.e.b.create_block();
+            self.e.b.ins().brif(lane, then_block, &[], else_block, &[]);
+            self.e.b.seal_block(then_block);
+            self.e.b.seal_block(else_block);
+            self.e.b.switch_to_block(then_block);
+            self.translate_block(accept, mask)?;
+            self.e.b.ins().jump(merge, &[]);
+            self.e.b.switch_to_block(else_block);
+            self.translate_block(reject, mask)?;
+            self.e.b.ins().jump(merge, &[]);
+            self.e.b.seal_block(merge);
+            self.e.b.switch_to_block(merge);
+            return Ok(());
+        }
+        let (then_mask, else_mask) = match mask {
+            None => (c, self.e.not(c)),
+            Some(m) => (self.e.and(m, c), self.e.and_not(m, c)),
+        };
+        self.masked_arm(accept, then_mask)?;
+        self.masked_arm(reject, else_mask)
+    }
+
+    /// Runs `block` under `arm_mask`, skipping it when no lane is set.
+    fn masked_arm(&mut self, block: &[Stmt], arm_mask: Value) -> Result<(), ClifError> {
+        if block.is_empty() {
+            return Ok(());
+        }
+        let arm = self.e.b.create_block();
+        let after = self.e.b.create_block();
+        let any = self.e.b.ins().vany_true(arm_mask);
+        self.e.b.ins().brif(any, arm, &[], after, &[]);
+        self.e.b.seal_block(arm);
+        self.e.b.switch_to_block(arm);
+        self.translate_block(block, Some(arm_mask))?;
+        self.e.b.ins().jump(after, &[]);
+        self.e.b.seal_block(after);
+        self.e.b.switch_to_block(after);
+        Ok(())
+    }
+
+    fn translate_loop(
+        &mut self,
+        counter: LocalId,
+        start: ExprId,
+        end: ExprId,
+        body: &[Stmt],
+        mask: Option<Value>,
+    ) -> Result<(), ClifError> {
+        let s = self.scalar(start)?;
+        let e = self.scalar(end)?;
+        let cap = MAX_LOOP_ITERATIONS as i32;
+        let uniform = self.uniform.is_uniform(start) && self.uniform.is_uniform(end);
+        // Trip count clamp(end - start, 0, 1024) without overflow: when
+        // end > start the wrapped difference is exact as an unsigned number.
+        let (trip_scalar, trip_lanes) = if uniform {
+            let s0 = self.e.b.ins().extractlane(s, 0);
+            let e0 = self.e.b.ins().extractlane(e, 0);
+            let gt = self.e.b.ins().icmp(IntCC::SignedGreaterThan, e0, s0);
+            let diff = self.e.b.ins().isub(e0, s0);
+            let cap_s = self.e.scalar_i32(cap);
+            let clamped = self.e.b.ins().umin(diff, cap_s);
+            let zero = self.e.scalar_i32(0);
+            (self.e.b.ins().select(gt, clamped, zero), None)
+        } else {
+            let gt = self.e.icmp(IntCC::SignedGreaterThan, e, s);
+            let diff = self.e.b.ins().isub(e, s);
+            let cap_v = self.e.i(cap);
+            let clamped = self.e.b.ins().umin(diff, cap_v);
+            let mut trip = self.e.and(gt, clamped);
+            if let Some(m) = mask {
+                trip = self.e.and(trip, m);
+            }
+            let mut most = self.e.b.ins().extractlane(trip, 0);
+            for lane in 1..4u8 {
+                let t = self.e.b.ins().extractlane(trip, lane);
+                most = self.e.b.ins().umax(most, t);
+            }
+            (most, Some(trip))
+        };
+
+        let header = self.e.b.create_block();
+        let body_block = self.e.b.create_block();
+        let exit = self.e.b.create_block();
+        self.e.b.append_block_param(header, types::I32);
+        let zero = self.e.scalar_i32(0);
+        self.e.b.ins().jump(header, &[zero.into()]);
+        self.e.b.switch_to_block(header);
+        let k = self.e.b.block_params(header)[0];
+        let more = self.e.b.ins().icmp(IntCC::SignedLessThan, k, trip_scalar);
+        self.e.b.ins().brif(more, body_block, &[], exit, &[]);
+
+        self.e.b.switch_to_block(body_block);
+        self.e.b.seal_block(body_block);
+        let k_lanes = self.e.b.ins().splat(I32X4, k);
+        let body_mask = match trip_lanes {
+            Some(trip) => Some(self.e.icmp(IntCC::SignedLessThan, k_lanes, trip)),
+            None => mask,
+        };
+        let count = self.e.b.ins().iadd(s, k_lanes);
+        self.store(counter, &[count], body_mask)?;
+        self.translate_block(body, body_mask)?;
+        let one = self.e.scalar_i32(1);
+        let next = self.e.b.ins().iadd(k, one);
+        self.e.b.ins().jump(header, &[next.into()]);
+        self.e.b.seal_block(header);
+        self.e.b.switch_to_block(exit);
+        self.e.b.seal_block(exit);
+        Ok(())
+    }
+
+    /// Lowers the expression `id` (its operands are already translated).
+    pub fn translate_expr(&mut self, id: ExprId) -> Result<Comps, ClifError> {
+        let Some(expr) = self.function.expr(id) else {
+            return err(format!("expression {} does not exist", id.0));
+        };
+        let ty = expr.ty;
+        let comps = match &expr.kind {
+            ExprKind::Literal(lit) => vec![match *lit {
+                Literal::Bool(b) => self.e.i(if b { -1 } else { 0 }),
+                Literal::Int(i) => self.e.i(i),
+                Literal::Float(x) => self.e.f(x),
+            }],
+            ExprKind::Arg(index) => match self.args.get(*index as usize) {
+                Some(v) => vec![*v],
+                None => return err(format!("argument {index} does not exist")),
+            },
+            ExprKind::Param(index) => match self.param_values.get(*index as usize) {
+                Some(Some(v)) => v.clone(),
+                _ => return err(format!("param {index} was not loaded")),
+            },
+            ExprKind::Load(local) => {
+                let vars = self.local_vars(*local)?;
+                vars.into_iter().map(|v| self.e.b.use_var(v)).collect()
+            }
+            ExprKind::Unary(op, a) => {
+                let a_ty = self.function.ty(*a);
+                let a = self.value(*a)?;
+                match (op, a_ty) {
+                    (UnaryOp::Neg, Type::Int) => {
+                        a.iter().map(|&x| self.e.b.ins().ineg(x)).collect()
+                    }
+                    (UnaryOp::Neg, t) if t.is_floatlike() => {
+                        a.iter().map(|&x| self.e.fneg(x)).collect()
+                    }
+                    (UnaryOp::Not, Type::Bool) => a.iter().map(|&x| self.e.not(x)).collect(),
+                    _ => return err(format!("unary {op:?} on {a_ty}")),
+                }
+            }
+            ExprKind::Binary(op, a, b) => self.binary(*op, *a, *b)?,
+            ExprKind::Select {
+                cond,
+                accept,
+                reject,
+            } => {
+                let c = self.scalar(*cond)?;
+                let a = self.value(*accept)?;
+                let b = self.value(*reject)?;
+                if a.len() != b.len() {
+                    return err("select arms differ in width");
+                }
+                a.iter()
+                    .zip(&b)
+                    .map(|(&x, &y)| self.e.sel(c, x, y))
+                    .collect()
+            }
+            ExprKind::Splat(a) => {
+                let x = self.scalar(*a)?;
+                vec![x; ty.width()]
+            }
+            ExprKind::Compose(items) => {
+                let mut out = Vec::with_capacity(ty.width());
+                for item in items {
+                    out.extend(self.value(*item)?);
+                }
+                out
+            }
+            ExprKind::Extract(a, index) => {
+                let v = self.value(*a)?;
+                match v.get(usize::from(*index)) {
+                    Some(x) => vec![*x],
+                    None => return err(format!("component {index} out of range")),
+                }
+            }
+            ExprKind::Swizzle(a, indices) => {
+                let v = self.value(*a)?;
+                let mut out = Vec::with_capacity(indices.len());
+                for index in indices {
+                    match v.get(usize::from(*index)) {
+                        Some(x) => out.push(*x),
+                        None => return err(format!("swizzle component {index} out of range")),
+                    }
+                }
+                out
+            }
+            ExprKind::Convert(a) => {
+                let from = self.function.ty(*a);
+                let x = self.scalar(*a)?;
+                vec![self.convert(x, from, ty)?]
+            }
+            ExprKind::Builtin(builtin, args) => self.builtin(*builtin, args, ty)?,
+        };
+        if comps.len() != ty.width() {
+            return err(format!(
+                "expression {} has {} components but type {ty}",
+                id.0,
+                comps.len()
+            ));
+        }
+        let want = lane_type(ty);
+        if comps.iter().any(|&c| self.e.ty(c) != want) {
+            return err(format!("expression {} does not have type {ty}", id.0));
+        }
+        Ok(comps)
+    }
+
+    fn convert(&mut self, x: Value, from: Type, to: Type) -> Result<Value, ClifError> {
+        Ok(match (from, to) {
+            _ if from == to => x,
+            (Type::Int, Type::Float) => self.e.b.ins().fcvt_from_sint(F32X4, x),
+            (Type::Float, Type::Int) => self.e.b.ins().fcvt_to_sint_sat(I32X4, x),
+            (Type::Bool, Type::Int) => {
+                let one = self.e.i(1);
+                self.e.and(x, one)
+            }
+            (Type::Bool, Type::Float) => {
+                let one = self.e.i(1.0f32.to_bits() as i32);
+                let bits = self.e.and(x, one);
+                self.e.as_f(bits)
+            }
+            _ => return err(format!("conversion from {from} to {to}")),
+        })
+    }
+
+    fn binary(&mut self, op: BinaryOp, a: ExprId, b: ExprId) -> Result<Comps, ClifError> {
+        let ty = self.function.ty(a);
+        let x = self.value(a)?;
+        let y = self.value(b)?;
+        if x.len() != y.len() {
+            return err(format!("binary {op:?} operands differ in width"));
+        }
+        let mut out = Vec::with_capacity(x.len());
+        for (&x, &y) in x.iter().zip(&y) {
+            out.push(self.binary_lanes(op, ty, x, y)?);
+        }
+        Ok(out)
+    }
+
+    fn binary_lanes(
+        &mut self,
+        op: BinaryOp,
+        ty: Type,
+        x: Value,
+        y: Value,
+    ) -> Result<Value, ClifError> {
+        use BinaryOp as B;
+        let e = &mut self.e;
+        Ok(match ty {
+            t if t.is_floatlike() => match op {
+                B::Add => e.add(x, y),
+                B::Sub => e.sub(x, y),
+                B::Mul => e.mul(x, y),
+                B::Div => e.div(x, y),
+                B::Mod => {
+                    // x - y*floor(x/y), unfused, exactly as numeric::float_mod.
+                    let q = e.div(x, y);
+                    let f = e.b.ins().floor(q);
+                    let p = e.mul(y, f);
+                    e.sub(x, p)
+                }
+                B::Eq => e.fcmp(FloatCC::Equal, x, y),
+                B::Ne => e.fcmp(FloatCC::NotEqual, x, y),
+                B::Lt => e.fcmp(FloatCC::LessThan, x, y),
+                B::Le => e.fcmp(FloatCC::LessThanOrEqual, x, y),
+                B::Gt => e.fcmp(FloatCC::GreaterThan, x, y),
+                B::Ge => e.fcmp(FloatCC::GreaterThanOrEqual, x, y),
+                B::And | B::Or => return err(format!("{op:?} on {ty}")),
+            },
+            Type::Int => match op {
+                B::Add => e.b.ins().iadd(x, y),
+                B::Sub => e.b.ins().isub(x, y),
+                B::Mul => e.b.ins().imul(x, y),
+                B::Div => self.int_div_mod(x, y, true),
+                B::Mod => self.int_div_mod(x, y, false),
+                B::Eq => e.icmp(IntCC::Equal, x, y),
+                B::Ne => e.icmp(IntCC::NotEqual, x, y),
+                B::Lt => e.icmp(IntCC::SignedLessThan, x, y),
+                B::Le => e.icmp(IntCC::SignedLessThanOrEqual, x, y),
+                B::Gt => e.icmp(IntCC::SignedGreaterThan, x, y),
+                B::Ge => e.icmp(IntCC::SignedGreaterThanOrEqual, x, y),
+                B::And | B::Or => return err(format!("{op:?} on int")),
+            },
+            Type::Bool => match op {
+                B::Eq => e.icmp(IntCC::Equal, x, y),
+                B::Ne => e.icmp(IntCC::NotEqual, x, y),
+                B::And => e.and(x, y),
+                B::Or => e.or(x, y),
+                _ => return err(format!("{op:?} on bool")),
+            },
+            _ => return err(format!("{op:?} on {ty}")),
+        })
+    }
+
+    /// Floored int `/` or `%` (numeric::int_div / int_mod), per lane: there
+    /// is no vector division, and `sdiv` traps, so the divisor is made safe
+    /// (0 and -1 become 1) and those cases are patched afterwards.
+    fn int_div_mod(&mut self, a: Value, b: Value, want_div: bool) -> Value {
+        let mut out = self.e.i(0);
+        for lane in 0..4u8 {
+            let ai = self.e.b.ins().extractlane(a, lane);
+            let bi = self.e.b.ins().extractlane(b, lane);
+            let zero = self.e.scalar_i32(0);
+            let one = self.e.scalar_i32(1);
+            let minus_one = self.e.scalar_i32(-1);
+            let b_zero = self.e.b.ins().icmp(IntCC::Equal, bi, zero);
+            let b_minus_one = self.e.b.ins().icmp(IntCC::Equal, bi, minus_one);
+            let special = self.e.b.ins().bor(b_zero, b_minus_one);
+            let safe = self.e.b.ins().select(special, one, bi);
+            let q = self.e.b.ins().sdiv(ai, safe);
+            let r = self.e.b.ins().srem(ai, safe);
+            // Truncated → floored: step when inexact and the signs differ.
+            let r_nonzero = self.e.b.ins().icmp(IntCC::NotEqual, r, zero);
+            let sign_mix = self.e.b.ins().bxor(r, safe);
+            let signs_differ = self.e.b.ins().icmp(IntCC::SignedLessThan, sign_mix, zero);
+            let adjust = self.e.b.ins().band(r_nonzero, signs_differ);
+            let value = if want_div {
+                let q1 = self.e.b.ins().isub(q, one);
+                let qf = self.e.b.ins().select(adjust, q1, q);
+                let neg = self.e.b.ins().ineg(ai); // a / -1 wraps
+                let v = self.e.b.ins().select(b_minus_one, neg, qf);
+                self.e.b.ins().select(b_zero, zero, v)
+            } else {
+                let r1 = self.e.b.ins().iadd(r, safe);
+                let rf = self.e.b.ins().select(adjust, r1, r);
+                self.e.b.ins().select(special, zero, rf)
+            };
+            out = self.e.b.ins().insertlane(out, value, lane);
+        }
+        out
+    }
+
+    fn builtin(&mut self, builtin: Builtin, args: &[ExprId], ty: Type) -> Result<Comps, ClifError> {
+        use Builtin as F;
+        if args.len() != builtin.arity() {
+            return err(format!(
+                "{} takes {} operands, got {}",
+                builtin.name(),
+                builtin.arity(),
+                args.len()
+            ));
+        }
+        let arg_ty = args.first().map_or(ty, |a| self.function.ty(*a));
+        let mut ops = Vec::with_capacity(args.len());
+        for a in args {
+            ops.push(self.value(*a)?);
+        }
+        let width = ops.first().map_or(0, Vec::len);
+        if ops.iter().any(|o| o.len() != width) {
+            return err(format!("{} operands differ in width", builtin.name()));
+        }
+        let is_int = arg_ty == Type::Int;
+        // Componentwise application of a lane function over all operands.
+        let map = |t: &mut Self, f: &dyn Fn(&mut Emit<'a>, &[Value]) -> Value| -> Comps {
+            (0..width)
+                .map(|c| {
+                    let lane: Vec<Value> = ops.iter().map(|o| o[c]).collect();
+                    f(&mut t.e, &lane)
+                })
+                .collect()
+        };
+        let out = match builtin {
+            F::Abs if is_int => map(self, &|e, x| e.b.ins().iabs(x[0])),
+            F::Abs => map(self, &|e, x| e.fabs(x[0])),
+            F::Sign if is_int => map(self, &|e, x| {
+                let zero = e.i(0);
+                let pos = e.icmp(IntCC::SignedGreaterThan, x[0], zero);
+                let neg = e.icmp(IntCC::SignedLessThan, x[0], zero);
+                // Masks are -1: neg - pos is -1, 0 or 1.
+                e.b.ins().isub(neg, pos)
+            }),
+            F::Sign => map(self, &|e, x| float_sign(e, x[0])),
+            F::Floor => map(self, &|e, x| e.b.ins().floor(x[0])),
+            F::Ceil => map(self, &|e, x| e.b.ins().ceil(x[0])),
+            F::Trunc => map(self, &|e, x| e.b.ins().trunc(x[0])),
+            F::Round => map(self, &|e, x| {
+                let t = e.b.ins().trunc(x[0]);
+                let d = e.sub(x[0], t);
+                let d = e.fabs(d);
+                let half_up = e.fcmp_k(FloatCC::GreaterThanOrEqual, d, 0.5);
+                let one = e.f(1.0);
+                let s = e.sign_of(x[0]);
+                let step = e.or(one, s);
+                let away = e.add(t, step);
+                e.sel(half_up, away, t)
+            }),
+            F::Fract => map(self, &|e, x| {
+                let f = e.b.ins().floor(x[0]);
+                e.sub(x[0], f)
+            }),
+            F::Min if is_int => map(self, &|e, x| int_min(e, x[0], x[1])),
+            F::Max if is_int => map(self, &|e, x| int_max(e, x[0], x[1])),
+            F::Clamp if is_int => map(self, &|e, x| {
+                let m = int_max(e, x[0], x[1]);
+                int_min(e, m, x[2])
+            }),
+            F::Min => map(self, &|e, x| e.fmin(x[0], x[1])),
+            F::Max => map(self, &|e, x| e.fmax(x[0], x[1])),
+            F::Clamp => map(self, &|e, x| {
+                let m = e.fmax(x[0], x[1]);
+                e.fmin(m, x[2])
+            }),
+            F::Saturate => map(self, &|e, x| saturate(e, x[0])),
+            F::Mix => map(self, &|e, x| {
+                let d = e.sub(x[1], x[0]);
+                let p = e.mul(d, x[2]);
+                e.add(x[0], p)
+            }),
+            F::Step => map(self, &|e, x| {
+                let ge = e.fcmp(FloatCC::GreaterThanOrEqual, x[1], x[0]);
+                let one = e.f(1.0);
+                let ge = e.as_f(ge);
+                e.and(ge, one)
+            }),
+            F::Smoothstep => map(self, &|e, x| {
+                let num = e.sub(x[2], x[0]);
+                let den = e.sub(x[1], x[0]);
+                let t = e.div(num, den);
+                let t = saturate(e, t);
+                let tt = e.mul(t, t);
+                let two_t = e.mul_k(t, 2.0);
+                let three = e.f(3.0);
+                let w = e.sub(three, two_t);
+                e.mul(tt, w)
+            }),
+            F::Fma => map(self, &|e, x| e.madd(x[0], x[1], x[2])),
+            F::Sqrt => map(self, &|e, x| e.b.ins().sqrt(x[0])),
+            F::InverseSqrt => map(self, &|e, x| {
+                let s = e.b.ins().sqrt(x[0]);
+                let one = e.f(1.0);
+                e.div(one, s)
+            }),
+            F::Exp => map(self, &|e, x| e.exp(x[0])),
+            F::Exp2 => map(self, &|e, x| e.exp2(x[0])),
+            F::Log => map(self, &|e, x| e.log(x[0])),
+            F::Log2 => map(self, &|e, x| e.log2(x[0])),
+            F::Pow => map(self, &|e, x| e.pow(x[0], x[1])),
+            F::Sin => map(self, &|e, x| e.sin(x[0])),
+            F::Cos => map(self, &|e, x| e.cos(x[0])),
+            F::Tan => map(self, &|e, x| e.tan(x[0])),
+            F::Asin => map(self, &|e, x| e.asin(x[0])),
+            F::Acos => map(self, &|e, x| e.acos(x[0])),
+            F::Atan => map(self, &|e, x| e.atan(x[0])),
+            F::Atan2 => map(self, &|e, x| e.atan2(x[0], x[1])),
+            F::Sinh => map(self, &|e, x| e.sinh(x[0])),
+            F::Cosh => map(self, &|e, x| e.cosh(x[0])),
+            F::Tanh => map(self, &|e, x| e.tanh(x[0])),
+            F::Radians => map(self, &|e, x| e.mul_k(x[0], RADIANS_PER_DEGREE)),
+            F::Degrees => map(self, &|e, x| e.mul_k(x[0], DEGREES_PER_RADIAN)),
+            F::Dot => vec![dot(&mut self.e, &ops[0], &ops[1])],
+            F::Length => vec![length(&mut self.e, &ops[0])],
+            F::Distance => {
+                let d: Comps = ops[0]
+                    .iter()
+                    .zip(&ops[1])
+                    .map(|(&a, &b)| self.e.sub(a, b))
+                    .collect();
+                vec![length(&mut self.e, &d)]
+            }
+            F::Normalize => {
+                let v = &ops[0];
+                if let [x] = v[..] {
+                    vec![float_sign(&mut self.e, x)]
+                } else {
+                    let e = &mut self.e;
+                    let d = dot(e, v, v);
+                    let len = e.b.ins().sqrt(d);
+                    let pos = e.fcmp_k(FloatCC::GreaterThan, len, 0.0);
+                    let zero = e.f(0.0);
+                    v.iter()
+                        .map(|&c| {
+                            let q = e.div(c, len);
+                            e.sel(pos, q, zero)
+                        })
+                        .collect()
+                }
+            }
+            F::Cross => {
+                let (a, b) = (&ops[0], &ops[1]);
+                if a.len() != 3 {
+                    return err("cross takes vec3 operands");
+                }
+                let e = &mut self.e;
+                let mut term = |i: usize, j: usize| {
+                    let p = e.mul(a[i], b[j]);
+                    let q = e.mul(a[j], b[i]);
+                    e.sub(p, q)
+                };
+                vec![term(1, 2), term(2, 0), term(0, 1)]
+            }
+            F::Hash => self.hash(&ops[0], 1),
+            F::Hash2 => self.hash(&ops[0], 2),
+            F::Hash3 => self.hash(&ops[0], 3),
+        };
+        Ok(out)
+    }
+
+    /// The lattice hash of `floor(p)`, bit-identical to [`numeric::hash_point`].
+    fn hash(&mut self, p: &[Value], channels: usize) -> Comps {
+        let e = &mut self.e;
+        let cells: Vec<Value> = p
+            .iter()
+            .map(|&x| {
+                let f = e.b.ins().floor(x);
+                e.b.ins().fcvt_to_sint_sat(I32X4, f)
+            })
+            .collect();
+        (0..channels)
+            .map(|channel| {
+                let mut h = e.u(numeric::hash_seed(channel));
+                for &k in &cells {
+                    let x = e.b.ins().bxor(h, k);
+                    h = hash_round(e, x);
+                }
+                let top = e.ushr(h, 8);
+                let f = e.b.ins().fcvt_from_sint(F32X4, top);
+                e.mul_k(f, 1.0 / 16_777_216.0)
+            })
+            .collect()
+    }
+}
+
+/// `radians(x) = x * (π/180 rounded once to f32)`.
+const RADIANS_PER_DEGREE: f32 = (std::f64::consts::PI / 180.0) as f32;
+/// `degrees(x) = x * (180/π rounded once to f32)`.
+const DEGREES_PER_RADIAN: f32 = (180.0 / std::f64::consts::PI) as f32;
+
+/// [`numeric::hash_round`] on `i32x4` lanes.
+fn hash_round(e: &mut Emit<'_>, x: Value) -> Value {
+    let m1 = e.u(747_796_405);
+    let a1 = e.u(2_891_336_453);
+    let s = e.b.ins().imul(x, m1);
+    let s = e.b.ins().iadd(s, a1);
+    let t = e.ushr(s, 16);
+    let w = e.b.ins().bxor(s, t);
+    let m2 = e.u(0x7feb_352d);
+    let w = e.b.ins().imul(w, m2);
+    let t = e.ushr(w, 15);
+    let w = e.b.ins().bxor(w, t);
+    let m3 = e.u(0x846c_a68b);
+    let w = e.b.ins().imul(w, m3);
+    let t = e.ushr(w, 16);
+    e.b.ins().bxor(w, t)
+}
+
+/// `sign(x)`: 1, -1, or 0 for zero and NaN.
+fn float_sign(e: &mut Emit<'_>, x: Value) -> Value {
+    let pos = e.fcmp_k(FloatCC::GreaterThan, x, 0.0);
+    let neg = e.fcmp_k(FloatCC::LessThan, x, 0.0);
+    let one = e.f(1.0);
+    let minus_one = e.f(-1.0);
+    let pos = e.as_f(pos);
+    let neg = e.as_f(neg);
+    let p = e.and(pos, one);
+    let n = e.and(neg, minus_one);
+    e.or(p, n)
+}
+
+fn saturate(e: &mut Emit<'_>, x: Value) -> Value {
+    let zero = e.f(0.0);
+    let one = e.f(1.0);
+    let m = e.fmax(x, zero);
+    e.fmin(m, one)
+}
+
+fn int_min(e: &mut Emit<'_>, a: Value, b: Value) -> Value {
+    let lt = e.icmp(IntCC::SignedLessThan, b, a);
+    e.sel(lt, b, a)
+}
+
+fn int_max(e: &mut Emit<'_>, a: Value, b: Value) -> Value {
+    let gt = e.icmp(IntCC::SignedGreaterThan, b, a);
+    e.sel(gt, b, a)
+}
+
+/// `((a0*b0 + a1*b1) + a2*b2) + a3*b3`, unfused.
+fn dot(e: &mut Emit<'_>, a: &[Value], b: &[Value]) -> Value {
+    let mut acc = None;
+    for (&x, &y) in a.iter().zip(b) {
+        let p = e.mul(x, y);
+        acc = Some(match acc {
+            None => p,
+            Some(s) => e.add(s, p),
+        });
+    }
+    acc.unwrap_or_else(|| e.f(0.0))
+}
+
+/// `sqrt(dot(v, v))`, or `abs(x)` for a float.
+fn length(e: &mut Emit<'_>, v: &[Value]) -> Value {
+    if let [x] = v[..] {
+        return e.fabs(x);
+    }
+    let d = dot(e, v, v);
+    e.b.ins().sqrt(d)
+}

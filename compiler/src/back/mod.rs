@@ -1,0 +1,2 @@
+//! Back ends: each lowers the flat IR of [`crate::ir`] to a target representation.
+pub mod clif;

@@ -1,0 +1,468 @@
+//! The CPU JIT: compiles a shader's IR to native SIMD code with Cranelift and
+//! evaluates it over batches of (u, v) points.
+//!
+//! [`JitShader::compile`] lowers every entry point with
+//! `wrinkle_compiler::back::clif` and owns the resulting code (freed on
+//! drop). Evaluation is safe: lengths and the param block are checked, any
+//! point count works (the last `n % 4` points go through a padded buffer),
+//! and [`JitShader::eval_grad_grid`] spreads the rows of an image over
+//! threads with rayon. The one `unsafe` block lives in [`native`].
+
+mod native;
+
+use std::fmt;
+use std::time::{Duration, Instant};
+
+use cranelift_codegen::isa::OwnedTargetIsa;
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
+use rayon::prelude::*;
+use wrinkle_compiler::back::clif::{self, Features, LANES};
+use wrinkle_compiler::ir::{self, ConstValue, ParamValues};
+
+/// The entry points of a shader.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Entry {
+    /// `F(u, v)`: one output.
+    Height,
+    /// `(F, F_u, F_v)`: three outputs.
+    HeightGrad,
+    /// `(r, g, b)`: three outputs (only when the shader defines `albedo`).
+    Albedo,
+}
+
+impl Entry {
+    pub const ALL: [Entry; 3] = [Entry::Height, Entry::HeightGrad, Entry::Albedo];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Entry::Height => "height",
+            Entry::HeightGrad => "height_grad",
+            Entry::Albedo => "albedo",
+        }
+    }
+
+    fn index(self) -> usize {
+        match self {
+            Entry::Height => 0,
+            Entry::HeightGrad => 1,
+            Entry::Albedo => 2,
+        }
+    }
+}
+
+/// Everything that can go wrong compiling or calling a [`JitShader`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum JitError {
+    /// The host CPU or Cranelift setup is unsupported.
+    Host(String),
+    /// The IR could not be lowered.
+    Lowering { function: String, message: String },
+    /// Cranelift rejected or failed to compile the lowered function.
+    Codegen { function: String, message: String },
+    /// The shader has no such entry point (no `albedo`).
+    MissingEntry(&'static str),
+    /// Input and output slices disagree in length.
+    Length(String),
+    /// The param values do not match the shader's params.
+    Params(String),
+}
+
+impl fmt::Display for JitError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            JitError::Host(m) => write!(f, "JIT unavailable on this host: {m}"),
+            JitError::Lowering { function, message } => {
+                write!(f, "JIT lowering of `{function}` failed: {message}")
+            }
+            JitError::Codegen { function, message } => {
+                write!(f, "JIT compilation of `{function}` failed: {message}")
+            }
+            JitError::MissingEntry(name) => write!(f, "the shader has no `{name}` function"),
+            JitError::Length(m) => write!(f, "JIT buffer lengths: {m}"),
+            JitError::Params(m) => write!(f, "JIT params: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for JitError {}
+
+/// Compilation settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JitOptions {
+    /// Use fused multiply-add when the host has it (FMA + AVX). Off gives the
+    /// baseline code every x86-64 host with SSE4.1 runs.
+    pub allow_fma: bool,
+}
+
+impl Default for JitOptions {
+    fn default() -> Self {
+        JitOptions { allow_fma: true }
+    }
+}
+
+/// Wall-clock time spent compiling each entry point (lowering plus Cranelift
+/// code generation), and in total including finalization.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CompileTimes {
+    pub height: Duration,
+    pub height_grad: Duration,
+    pub albedo: Option<Duration>,
+    pub total: Duration,
+}
+
+/// A shader compiled to native code.
+pub struct JitShader {
+    code: native::NativeCode,
+    /// Kernel index of each [`Entry`], when present.
+    kernels: [Option<usize>; 3],
+    params: Vec<ir::Param>,
+    param_words: usize,
+    features: Features,
+    compile_times: CompileTimes,
+}
+
+impl fmt::Debug for JitShader {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("JitShader")
+            .field("kernels", &self.kernels)
+            .field("param_words", &self.param_words)
+            .field("features", &self.features)
+            .field("compile_times", &self.compile_times)
+            .finish_non_exhaustive()
+    }
+}
+
+fn host_isa() -> Result<OwnedTargetIsa, JitError> {
+    let mut flags = settings::builder();
+    let host = |e: settings::SetError| JitError::Host(e.to_string());
+    flags.set("opt_level", "speed").map_err(host)?;
+    // cranelift-jit needs absolute, non-PIC code.
+    flags.set("use_colocated_libcalls", "false").map_err(host)?;
+    flags.set("is_pic", "false").map_err(host)?;
+    let isa_builder = cranelift_native::builder().map_err(|m| JitError::Host(m.to_string()))?;
+    let isa = isa_builder
+        .finish(settings::Flags::new(flags))
+        .map_err(|e| JitError::Host(e.to_string()))?;
+    if isa.pointer_bits() != 64 {
+        return Err(JitError::Host("the JIT needs a 64-bit host".into()));
+    }
+    // floor/ceil/trunc and lane tests are single instructions only with
+    // SSE4.1 (x86) and always on aarch64; without them Cranelift would emit
+    // libcalls the kernels cannot make.
+    if !isa.has_round() {
+        return Err(JitError::Host(
+            "the JIT needs SSE4.1 (vector rounding)".into(),
+        ));
+    }
+    Ok(isa)
+}
+
+impl JitShader {
+    /// Compiles every entry point of `module` with the default options.
+    pub fn compile(module: &ir::Module) -> Result<JitShader, JitError> {
+        Self::compile_with(module, JitOptions::default())
+    }
+
+    pub fn compile_with(module: &ir::Module, options: JitOptions) -> Result<JitShader, JitError> {
+        let started = Instant::now();
+        let isa = host_isa()?;
+        let features = Features {
+            fma: options.allow_fma && isa.has_native_fma(),
+        };
+        let frontend = isa.frontend_config();
+        let signature = clif::kernel_signature(isa.default_call_conv());
+        let mut jit = JITModule::new(JITBuilder::with_isa(isa, default_libcall_names()));
+        let mut ctx = jit.make_context();
+        let mut entries: Vec<(FuncId, usize)> = Vec::new();
+        let mut kernels = [None; 3];
+        let mut times = CompileTimes::default();
+        let functions = [
+            (Entry::Height, Some(&module.height)),
+            (Entry::HeightGrad, Some(&module.height_grad)),
+            (Entry::Albedo, module.albedo.as_ref()),
+        ];
+        for (entry, function) in functions {
+            let Some(function) = function else { continue };
+            let t0 = Instant::now();
+            let codegen = |e: &dyn fmt::Display| JitError::Codegen {
+                function: function.name.clone(),
+                message: e.to_string(),
+            };
+            let id = jit
+                .declare_function(entry.name(), Linkage::Local, &signature)
+                .map_err(|e| codegen(&e))?;
+            ctx.func.signature = signature.clone();
+            clif::translate_function(function, &module.params, features, frontend, &mut ctx.func)
+                .map_err(|e| JitError::Lowering {
+                function: function.name.clone(),
+                message: e.message,
+            })?;
+            jit.define_function(id, &mut ctx)
+                .map_err(|e| codegen(&format!("{e:?}")))?;
+            jit.clear_context(&mut ctx);
+            kernels[entry.index()] = Some(entries.len());
+            entries.push((id, function.ret_ty.width()));
+            let elapsed = t0.elapsed();
+            match entry {
+                Entry::Height => times.height = elapsed,
+                Entry::HeightGrad => times.height_grad = elapsed,
+                Entry::Albedo => times.albedo = Some(elapsed),
+            }
+        }
+        jit.finalize_definitions().map_err(|e| JitError::Codegen {
+            function: "(finalize)".into(),
+            message: e.to_string(),
+        })?;
+        let param_words = module.params.iter().map(|p| p.ty.width()).sum();
+        let code = native::NativeCode::new(jit, &entries, param_words);
+        times.total = started.elapsed();
+        Ok(JitShader {
+            code,
+            kernels,
+            params: module.params.clone(),
+            param_words,
+            features,
+            compile_times: times,
+        })
+    }
+
+    /// Time spent compiling each entry point.
+    pub fn compile_time(&self) -> &CompileTimes {
+        &self.compile_times
+    }
+
+    /// Whether the code uses fused multiply-add.
+    pub fn uses_fma(&self) -> bool {
+        self.features.fma
+    }
+
+    pub fn has_entry(&self, entry: Entry) -> bool {
+        self.kernels[entry.index()].is_some()
+    }
+
+    /// Output arrays `entry` writes (1 for height, 3 otherwise).
+    pub fn outputs(entry: Entry) -> usize {
+        match entry {
+            Entry::Height => 1,
+            Entry::HeightGrad | Entry::Albedo => 3,
+        }
+    }
+
+    /// Checks `params` against the shader's params and packs them.
+    pub fn param_words(&self, params: &ParamValues) -> Result<Vec<u32>, JitError> {
+        if params.values.len() != self.params.len() {
+            return Err(JitError::Params(format!(
+                "{} values for {} params",
+                params.values.len(),
+                self.params.len()
+            )));
+        }
+        for (value, param) in params.values.iter().zip(&self.params) {
+            let fits = match value {
+                ConstValue::Bool(_) => param.ty == ir::Type::Bool,
+                ConstValue::Int(_) => param.ty == ir::Type::Int,
+                ConstValue::Float(c) => param.ty.is_floatlike() && c.len() == param.ty.width(),
+            };
+            if !fits {
+                return Err(JitError::Params(format!(
+                    "param `{}` has type {}, got a {} value",
+                    param.name,
+                    param.ty,
+                    value.ty()
+                )));
+            }
+        }
+        let words = params.words();
+        if words.len() != self.param_words {
+            return Err(JitError::Params(format!(
+                "{} param words, {} expected",
+                words.len(),
+                self.param_words
+            )));
+        }
+        Ok(words)
+    }
+
+    /// `F(u, v)` at each point.
+    pub fn eval_height(
+        &self,
+        params: &ParamValues,
+        u: &[f32],
+        v: &[f32],
+        out: &mut [f32],
+    ) -> Result<(), JitError> {
+        self.eval(Entry::Height, params, u, v, &mut [out])
+    }
+
+    /// `(F, F_u, F_v)` at each point.
+    pub fn eval_grad(
+        &self,
+        params: &ParamValues,
+        u: &[f32],
+        v: &[f32],
+        f: &mut [f32],
+        du: &mut [f32],
+        dv: &mut [f32],
+    ) -> Result<(), JitError> {
+        self.eval(Entry::HeightGrad, params, u, v, &mut [f, du, dv])
+    }
+
+    /// The albedo `(r, g, b)` at each point.
+    pub fn eval_albedo(
+        &self,
+        params: &ParamValues,
+        u: &[f32],
+        v: &[f32],
+        r: &mut [f32],
+        g: &mut [f32],
+        b: &mut [f32],
+    ) -> Result<(), JitError> {
+        self.eval(Entry::Albedo, params, u, v, &mut [r, g, b])
+    }
+
+    /// Evaluates `entry` at the points `(u[i], v[i])`, writing component `c`
+    /// of the result to `outs[c][i]`.
+    pub fn eval(
+        &self,
+        entry: Entry,
+        params: &ParamValues,
+        u: &[f32],
+        v: &[f32],
+        outs: &mut [&mut [f32]],
+    ) -> Result<(), JitError> {
+        let words = self.param_words(params)?;
+        self.eval_words(entry, &words, u, v, outs)
+    }
+
+    fn kernel(&self, entry: Entry) -> Result<usize, JitError> {
+        self.kernels[entry.index()].ok_or(JitError::MissingEntry(entry.name()))
+    }
+
+    fn eval_words(
+        &self,
+        entry: Entry,
+        words: &[u32],
+        u: &[f32],
+        v: &[f32],
+        outs: &mut [&mut [f32]],
+    ) -> Result<(), JitError> {
+        let kernel = self.kernel(entry)?;
+        let n = u.len();
+        if v.len() != n {
+            return Err(JitError::Length(format!(
+                "{n} u values but {} v values",
+                v.len()
+            )));
+        }
+        if outs.len() != Self::outputs(entry) {
+            return Err(JitError::Length(format!(
+                "`{}` writes {} outputs, {} given",
+                entry.name(),
+                Self::outputs(entry),
+                outs.len()
+            )));
+        }
+        if let Some(o) = outs.iter().find(|o| o.len() != n) {
+            return Err(JitError::Length(format!(
+                "{n} points but an output holds {}",
+                o.len()
+            )));
+        }
+        let call = |e: native::CallError| JitError::Length(e.to_string());
+        let main = n - n % LANES;
+        if main > 0 {
+            let mut heads: Vec<&mut [f32]> = outs.iter_mut().map(|o| &mut o[..main]).collect();
+            self.code
+                .call(kernel, main, &u[..main], &v[..main], words, &mut heads)
+                .map_err(call)?;
+        }
+        let tail = n - main;
+        if tail > 0 {
+            // Pad the last partial group so the kernel only sees whole groups.
+            let mut pu = [0.0f32; LANES];
+            let mut pv = [0.0f32; LANES];
+            pu[..tail].copy_from_slice(&u[main..]);
+            pv[..tail].copy_from_slice(&v[main..]);
+            let mut bufs = vec![[0.0f32; LANES]; outs.len()];
+            {
+                let mut padded: Vec<&mut [f32]> = bufs.iter_mut().map(|b| &mut b[..]).collect();
+                self.code
+                    .call(kernel, LANES, &pu, &pv, words, &mut padded)
+                    .map_err(call)?;
+            }
+            for (out, buf) in outs.iter_mut().zip(&bufs) {
+                out[main..].copy_from_slice(&buf[..tail]);
+            }
+        }
+        Ok(())
+    }
+
+    /// `(F, F_u, F_v)` over a `width`×`height` pixel grid, row-major from the
+    /// top row: pixel (i, j) samples `u = (i + 0.5)/width`,
+    /// `v = 1 - (j + 0.5)/height` (SPEC §9). Rows run in parallel.
+    pub fn eval_grad_grid(
+        &self,
+        params: &ParamValues,
+        width: usize,
+        height: usize,
+        f: &mut [f32],
+        du: &mut [f32],
+        dv: &mut [f32],
+    ) -> Result<(), JitError> {
+        self.eval_grid(Entry::HeightGrad, params, width, height, &mut [f, du, dv])
+    }
+
+    /// Any entry point over a pixel grid (see [`JitShader::eval_grad_grid`]).
+    pub fn eval_grid(
+        &self,
+        entry: Entry,
+        params: &ParamValues,
+        width: usize,
+        height: usize,
+        outs: &mut [&mut [f32]],
+    ) -> Result<(), JitError> {
+        let words = self.param_words(params)?;
+        self.kernel(entry)?;
+        let count = width
+            .checked_mul(height)
+            .ok_or_else(|| JitError::Length(format!("{width}×{height} is too large")))?;
+        if outs.len() != Self::outputs(entry) {
+            return Err(JitError::Length(format!(
+                "`{}` writes {} outputs, {} given",
+                entry.name(),
+                Self::outputs(entry),
+                outs.len()
+            )));
+        }
+        if let Some(o) = outs.iter().find(|o| o.len() != count) {
+            return Err(JitError::Length(format!(
+                "a {width}×{height} grid needs {count} values per output, got {}",
+                o.len()
+            )));
+        }
+        if count == 0 {
+            return Ok(());
+        }
+        let u_row: Vec<f32> = (0..width)
+            .map(|i| ((i as f64 + 0.5) / width as f64) as f32)
+            .collect();
+        // Split every output into rows and hand whole rows to the workers.
+        let mut rows: Vec<Vec<&mut [f32]>> = (0..height)
+            .map(|_| Vec::with_capacity(outs.len()))
+            .collect();
+        for out in outs.iter_mut() {
+            for (row, chunk) in rows.iter_mut().zip(out.chunks_mut(width)) {
+                row.push(chunk);
+            }
+        }
+        rows.into_par_iter()
+            .enumerate()
+            .try_for_each(|(j, mut row)| {
+                let v = (1.0 - (j as f64 + 0.5) / height as f64) as f32;
+                let v_row = vec![v; width];
+                self.eval_words(entry, &words, &u_row, &v_row, &mut row)
+            })
+    }
+}
