@@ -751,7 +751,12 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 let w = e.sub(three, two_t);
                 e.mul(tt, w)
             }),
-            F::Fma => map(self, &|e, x| e.madd(x[0], x[1], x[2])),
+            // Unfused, like the interpreter: with cancellation a fused
+            // result can differ by far more than the tolerance.
+            F::Fma => map(self, &|e, x| {
+                let p = e.mul(x[0], x[1]);
+                e.add(p, x[2])
+            }),
             F::Sqrt => map(self, &|e, x| e.b.ins().sqrt(x[0])),
             F::InverseSqrt => map(self, &|e, x| {
                 let s = e.b.ins().sqrt(x[0]);
