@@ -207,9 +207,11 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                     Type::Bool => {
                         let word = self.e.b.ins().load(types::I32, flags, params_ptr, at);
                         let zero = self.e.b.ins().iconst(types::I32, 0);
+                        // Scalar icmp yields 0/1; negate it into a lane mask.
                         let set = self.e.b.ins().icmp(IntCC::NotEqual, word, zero);
-                        let wide = self.e.b.ins().sextend(types::I32, set);
-                        self.e.b.ins().splat(I32X4, wide)
+                        let wide = self.e.b.ins().uextend(types::I32, set);
+                        let mask = self.e.b.ins().ineg(wide);
+                        self.e.b.ins().splat(I32X4, mask)
                     }
                     Type::Int => {
                         let word = self.e.b.ins().load(types::I32, flags, params_ptr, at);
