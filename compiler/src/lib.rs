@@ -8,5 +8,7 @@
 
 pub mod diag;
 pub mod front;
+pub mod interp;
 pub mod ir;
 pub mod numeric;
+pub mod valid;
