@@ -9,5 +9,7 @@
 pub mod back;
 pub mod diag;
 pub mod front;
+pub mod interp;
 pub mod ir;
 pub mod numeric;
+pub mod valid;
