@@ -1,11 +1,11 @@
-//! Every builtin, scalar and vector forms, JIT vs a Rust `f32` reference
-//! within SPEC §9 tolerance (hashes and int results bit-exact), at random
+//! Every builtin, scalar and vector forms, JIT vs a Rust `f32` reference and
+//! vs the reference interpreter within SPEC §9 tolerance (hashes and int results bit-exact), at random
 //! points including |u|, |v| up to 1000, for n = 0, 1, 5, 7 and 1000.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod jit_support;
 
-use jit_support::{COUNTS, FnBuilder, Rng, close, module};
+use jit_support::{COUNTS, FnBuilder, Rng, close, interp, module};
 use wrinkle_compiler::ir::{Builtin, ExprId, Module, ParamValues, Type};
 use wrinkle_compiler::numeric;
 use wrinkle_runtime::jit::{JitOptions, JitShader};
@@ -147,13 +147,25 @@ fn check_height(
             let mut out = vec![0.0; n];
             jit.eval_height(&ParamValues { values: vec![] }, &u, &v, &mut out)
                 .unwrap();
+            let reference = interp(&m.height, &ParamValues { values: vec![] }, &u, &v);
             for i in 0..n {
                 let w = want(u[i], v[i]);
-                let ok = if exact {
-                    out[i].to_bits() == w.to_bits() || (out[i].is_nan() && w.is_nan())
-                } else {
-                    close(out[i], w)
+                let same = |a: f32, b: f32| {
+                    if exact {
+                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+                    } else {
+                        close(a, b)
+                    }
                 };
+                assert!(
+                    same(reference[i][0], w),
+                    "{what}: the interpreter gives {:e}, this test's reference {:e} at u={:e} v={:e}",
+                    reference[i][0],
+                    w,
+                    u[i],
+                    v[i]
+                );
+                let ok = same(out[i], w) && same(out[i], reference[i][0]);
                 assert!(
                     ok,
                     "{what} (fma {}) at u={:e} v={:e}: jit {:e}, reference {:e}",
@@ -356,6 +368,12 @@ fn check_vector(b: Builtin, width: usize, first: usize) {
             let [o0, o1, o2] = &mut out;
             jit.eval_albedo(&ParamValues { values: vec![] }, &us, &vs, o0, o1, o2)
                 .unwrap();
+            let reference = interp(
+                m.albedo.as_ref().unwrap(),
+                &ParamValues { values: vec![] },
+                &us,
+                &vs,
+            );
             for i in 0..n {
                 let ops = vector_operands(us[i], vs[i]);
                 let want = vector_reference(b, width, &ops);
@@ -364,11 +382,14 @@ fn check_vector(b: Builtin, width: usize, first: usize) {
                     .collect();
                 for c in 0..3 {
                     let got = out[c][i];
-                    let ok = if exact {
-                        got.to_bits() == packed[c].to_bits()
-                    } else {
-                        close(got, packed[c])
+                    let same = |a: f32, b: f32| {
+                        if exact {
+                            a.to_bits() == b.to_bits()
+                        } else {
+                            close(a, b)
+                        }
                     };
+                    let ok = same(got, packed[c]) && same(got, reference[i][c]);
                     assert!(
                         ok,
                         "{}(vec{width}) component {c} at u={:e} v={:e}: jit {:e}, reference {:e}",

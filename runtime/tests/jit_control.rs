@@ -1,5 +1,6 @@
 //! Control flow, ints, bools, conversions, params and vector plumbing: JIT vs
-//! hand-written Rust versions of the same programs.
+//! hand-written Rust versions of the same programs and vs the reference
+//! interpreter.
 //!
 //! Covers uniform and divergent `if` (including the front end's
 //! `if !done` early-return pattern), uniform and per-lane loops (empty,
@@ -10,7 +11,7 @@
 
 mod jit_support;
 
-use jit_support::{COUNTS, FnBuilder, Rng, close, module, param};
+use jit_support::{COUNTS, FnBuilder, Rng, close, interp, module, param};
 use wrinkle_compiler::ir::{
     BinaryOp as B, Builtin, ConstValue, Module, ParamValues, Type, UnaryOp,
 };
@@ -31,6 +32,7 @@ fn check(m: &Module, params: &ParamValues, want: impl Fn(f32, f32) -> f32, what:
             let v: Vec<f32> = (0..n).map(|_| rng.point()).collect();
             let mut out = vec![f32::NAN; n];
             jit.eval_height(params, &u, &v, &mut out).unwrap();
+            let reference = interp(&m.height, params, &u, &v);
             for i in 0..n {
                 let w = want(u[i], v[i]);
                 assert!(
@@ -40,6 +42,14 @@ fn check(m: &Module, params: &ParamValues, want: impl Fn(f32, f32) -> f32, what:
                     v[i],
                     out[i],
                     w
+                );
+                assert!(
+                    close(out[i], reference[i][0]),
+                    "{what}: at u={:e} v={:e}: jit {:e}, interpreter {:e}",
+                    u[i],
+                    v[i],
+                    out[i],
+                    reference[i][0]
                 );
             }
         }
@@ -620,7 +630,8 @@ fn conversions() {
 /// Float `%`, comparisons (including NaN), negation, select on vectors.
 #[test]
 fn float_operations() {
-    let cases: [(&str, fn(f32, f32) -> f32); 6] = [
+    type FloatOp = (&'static str, fn(f32, f32) -> f32);
+    let cases: [FloatOp; 6] = [
         ("mod", numeric::float_mod),
         ("div", |a, b| a / b),
         ("neg", |a, _| -a),

@@ -20,6 +20,7 @@ use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
 use rayon::prelude::*;
 use wrinkle_compiler::back::clif::{self, Features, LANES};
 use wrinkle_compiler::ir::{self, ConstValue, ParamValues};
+use wrinkle_compiler::valid;
 
 /// The entry points of a shader.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -167,6 +168,10 @@ impl JitShader {
 
     pub fn compile_with(module: &ir::Module, options: JitOptions) -> Result<JitShader, JitError> {
         let started = Instant::now();
+        valid::validate_module(module).map_err(|e| JitError::Lowering {
+            function: "(module)".into(),
+            message: e.to_string(),
+        })?;
         let isa = host_isa()?;
         let features = Features {
             fma: options.allow_fma && isa.has_native_fma(),

@@ -87,7 +87,7 @@ impl NativeCode {
             .kernels
             .get(index)
             .ok_or_else(|| CallError(format!("no kernel {index}")))?;
-        if n % 4 != 0 {
+        if !n.is_multiple_of(4) {
             return Err(CallError(format!("{n} points is not a multiple of 4")));
         }
         if u.len() < n || v.len() < n {

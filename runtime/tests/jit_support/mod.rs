@@ -2,9 +2,10 @@
 //! points, and the SPEC §9 tolerance check.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use wrinkle_compiler::interp::{Interpreter, Value};
 use wrinkle_compiler::ir::{
     BinaryOp, Block, Builtin, ConstValue, Expr, ExprId, ExprKind, Function, Literal, Local,
-    LocalId, Module, Param, Span, Stmt, Type, UnaryOp,
+    LocalId, Module, Param, ParamValues, Span, Stmt, Type,
 };
 
 /// Builds a flat IR function; every `push` adds the expression and its `Eval`.
@@ -87,7 +88,7 @@ impl FnBuilder {
     pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
         self.bin(BinaryOp::Mul, a, b)
     }
-    pub fn un(&mut self, op: UnaryOp, a: ExprId) -> ExprId {
+    pub fn un(&mut self, op: wrinkle_compiler::ir::UnaryOp, a: ExprId) -> ExprId {
         let ty = self.ty(a);
         self.push(ExprKind::Unary(op, a), ty)
     }
@@ -271,3 +272,17 @@ pub fn close(got: f32, want: f32) -> bool {
 
 /// The point counts every comparison runs at (0, tails, and a long batch).
 pub const COUNTS: [usize; 5] = [0, 1, 5, 7, 1000];
+
+/// The reference interpreter's result components at each point.
+pub fn interp(function: &Function, params: &ParamValues, u: &[f32], v: &[f32]) -> Vec<Vec<f32>> {
+    let mut it = Interpreter::new(function, params).expect("interpreter accepts the function");
+    u.iter()
+        .zip(v)
+        .map(|(&u, &v)| {
+            it.eval(&[Value::Float(u), Value::Float(v)])
+                .expect("interpreter evaluates")
+                .components()
+                .to_vec()
+        })
+        .collect()
+}

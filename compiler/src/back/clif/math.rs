@@ -1,6 +1,8 @@
 //! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
 //!
-//! The kernels are the classic Cephes single-precision ones (Moshier):
+//! The kernels are the classic Cephes single-precision ones (Moshier; the
+//! coefficients below are Cephes' published values, written in their
+//! shortest f32 form):
 //! Cody–Waite range reduction followed by a short minimax polynomial, with
 //! lanes combined by masks instead of branches. `pow` needs more precision
 //! in `y·log2|x|` than f32 offers, so that product is formed in `f64x2`
@@ -29,61 +31,55 @@ const SQRT_2: f32 = std::f32::consts::SQRT_2;
 const PIO2_PIECES: [u32; 6] = [
     0x3fc0_0000, // 1.5
     0x3d90_0000, // 0.0703125
-    0x39f0_0000, // 4.57763671875e-4
-    0x37d0_0000, // 2.47955322265625e-5
-    0x35a0_0000, // 1.1920928955078125e-6
-    0x33a2_2169, // 7.549790126404332e-8
+    0x39f0_0000, // 4.5776367e-4
+    0x37d0_0000, // 2.4795532e-5
+    0x35a0_0000, // 1.1920929e-6
+    0x33a2_2169, // 7.54979e-8
 ];
 
-/// ln 2 split for the exp reduction: the high part has 9 bits so `k·hi` is
-/// exact for the |k| ≤ 150 that matter.
-const LN2_HI: f32 = 0.693_359_375;
-const LN2_LO: f32 = -2.121_944_4e-4;
+/// ln 2 split for the exp reduction: the high part, 0.693359375 exactly, has
+/// 9 bits so `k·hi` is exact for the |k| ≤ 150 that matter.
+const LN2_HI: f32 = f32::from_bits(0x3f31_8000);
+const LN2_LO: f32 = -2.1219444e-4;
 
-const SIN_COEFFS: [f32; 3] = [-1.951_529_6e-4, 8.332_161e-3, -1.666_665_5e-1];
-const COS_COEFFS: [f32; 3] = [2.443_315_7e-5, -1.388_731_6e-3, 4.166_664_6e-2];
+const SIN_COEFFS: [f32; 3] = [-1.9515296e-4, 0.008332161, -0.16666655];
+const COS_COEFFS: [f32; 3] = [2.4433157e-5, -0.0013887316, 0.041666646];
 const TAN_COEFFS: [f32; 6] = [
-    9.385_402e-3,
-    3.119_922_3e-3,
-    2.443_013_5e-2,
-    5.341_128e-2,
-    1.333_88e-1,
-    3.333_315_7e-1,
+    0.009385402,
+    0.0031199222,
+    0.024430135,
+    0.05341128,
+    0.133388,
+    0.33333156,
 ];
-const ASIN_COEFFS: [f32; 5] = [
-    4.216_32e-2,
-    2.418_131_1e-2,
-    4.547_002_6e-2,
-    7.495_300_3e-2,
-    1.666_675_2e-1,
-];
-const ATAN_COEFFS: [f32; 4] = [8.053_745e-2, -1.387_768_5e-1, 1.997_771_1e-1, -3.333_295e-1];
+const ASIN_COEFFS: [f32; 5] = [0.0421632, 0.02418131, 0.045470025, 0.074953005, 0.16666752];
+const ATAN_COEFFS: [f32; 4] = [0.08053745, -0.13877685, 0.19977711, -0.3333295];
 const EXP_COEFFS: [f32; 6] = [
-    1.987_569_1e-4,
-    1.398_2e-3,
-    8.333_452e-3,
-    4.166_579_6e-2,
-    1.666_666_5e-1,
-    5.000_000_1e-1,
+    1.9875691e-4,
+    0.0013982,
+    0.008333452,
+    0.041665796,
+    0.16666666,
+    0.5,
 ];
 const LOG_COEFFS: [f32; 9] = [
-    7.037_683_6e-2,
-    -1.151_461e-1,
-    1.167_699_9e-1,
-    -1.242_014_1e-1,
-    1.424_932_3e-1,
-    -1.666_805_8e-1,
-    2.000_071_4e-1,
-    -2.499_999_4e-1,
-    3.333_333_1e-1,
+    0.070376836,
+    -0.1151461,
+    0.11676999,
+    -0.12420141,
+    0.14249323,
+    -0.16668057,
+    0.20000714,
+    -0.24999994,
+    0.3333333,
 ];
-const SINH_COEFFS: [f32; 3] = [2.037_219_1e-4, 8.330_284e-3, 1.666_671_6e-1];
+const SINH_COEFFS: [f32; 3] = [2.0372191e-4, 0.008330284, 0.16666716];
 const TANH_COEFFS: [f32; 5] = [
-    -5.704_988_7e-3,
-    2.063_908_9e-2,
-    -5.373_971_6e-2,
-    1.333_144_2e-1,
-    -3.333_328_2e-1,
+    -0.0057049887,
+    0.02063909,
+    -0.053739715,
+    0.13331442,
+    -0.3333328,
 ];
 
 impl Emit<'_> {

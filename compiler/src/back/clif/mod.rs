@@ -93,6 +93,10 @@ pub fn translate_function(
     frontend: TargetFrontendConfig,
     target: &mut clif::Function,
 ) -> Result<(), ClifError> {
+    // The lowering trusts the IR's structural rules; check them first so bad
+    // IR is a typed error rather than a Cranelift verifier failure.
+    crate::valid::validate_function(function)
+        .map_err(|e| ClifError::new(format!("invalid IR: {e}")))?;
     let mut ctx = cranelift_frontend::FunctionBuilderContext::new();
     let builder = cranelift_frontend::FunctionBuilder::new(target, &mut ctx);
     FunctionTranslator::new(builder, function, params, features)?.translate(frontend)
