@@ -1,1 +1,204 @@
-//! Lowering tests: hand-built IR must produce Cranelift IR that passes the verifier.
+//! Lowering tests without running code: hand-built IR must produce Cranelift
+//! IR that passes Cranelift's verifier, the uniformity analysis must classify
+//! values as documented, and bad IR must be a typed error.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use cranelift_codegen::ir::{Function as ClifFunction, UserFuncName};
+use cranelift_codegen::isa::{self, CallConv, TargetFrontendConfig};
+use cranelift_codegen::settings;
+use cranelift_codegen::verify_function;
+
+use super::uniform::Uniformity;
+use super::{Features, kernel_signature, translate_function};
+use crate::interp::testing::FnBuilder;
+use crate::ir::{
+    BinaryOp, Builtin, ConstValue, ExprId, ExprKind, Function, Param, Span, Type, UnaryOp,
+};
+
+/// The frontend config of a 64-bit target compiled into cranelift-codegen
+/// (the host architecture always is).
+fn frontend() -> TargetFrontendConfig {
+    let flags = settings::Flags::new(settings::builder());
+    [
+        "x86_64-unknown-linux-gnu",
+        "aarch64-unknown-linux-gnu",
+        "riscv64gc-unknown-linux-gnu",
+    ]
+    .iter()
+    .find_map(|name| isa::lookup_by_name(name).ok()?.finish(flags.clone()).ok())
+    .expect("a 64-bit Cranelift target")
+    .frontend_config()
+}
+
+fn lower(
+    function: &Function,
+    params: &[Param],
+    features: Features,
+) -> Result<ClifFunction, super::ClifError> {
+    let mut f = ClifFunction::with_name_signature(
+        UserFuncName::default(),
+        kernel_signature(CallConv::SystemV),
+    );
+    translate_function(function, params, features, frontend(), &mut f)?;
+    Ok(f)
+}
+
+fn verify(f: &ClifFunction) {
+    let flags = settings::Flags::new(settings::builder());
+    if let Err(errors) = verify_function(f, &flags) {
+        panic!("verifier: {errors}\n{}", f.display());
+    }
+}
+
+fn float_param(name: &str) -> Param {
+    Param {
+        name: name.into(),
+        ty: Type::Float,
+        default: ConstValue::Float(vec![1.0]),
+        range: None,
+        span: Span::default(),
+    }
+}
+
+/// `height = b(u, v, u*v)` for every builtin (geometry and hashes on vec3),
+/// with and without FMA.
+#[test]
+fn every_builtin_lowers_to_valid_clif() {
+    for features in [Features::BASELINE, Features { fma: true }] {
+        for &b in Builtin::ALL {
+            let mut f = FnBuilder::entry("height", Type::Float);
+            let u = f.arg(0);
+            let v = f.arg(1);
+            let w = f.binary(BinaryOp::Mul, u, v);
+            let vector = matches!(
+                b,
+                Builtin::Dot
+                    | Builtin::Distance
+                    | Builtin::Cross
+                    | Builtin::Hash3
+                    | Builtin::Normalize
+            );
+            let args: Vec<ExprId> = if vector {
+                let a = f.compose(&[u, v, w]);
+                let c = f.compose(&[w, u, v]);
+                [a, c][..b.arity()].to_vec()
+            } else {
+                [u, v, w][..b.arity()].to_vec()
+            };
+            let ty = match b {
+                Builtin::Cross | Builtin::Normalize | Builtin::Hash3 => Type::Vec3,
+                Builtin::Hash2 => Type::Vec2,
+                _ => Type::Float,
+            };
+            let call = f.builtin(b, &args, ty);
+            let result = if ty == Type::Float {
+                call
+            } else {
+                f.push(ExprKind::Extract(call, 1), Type::Float)
+            };
+            let function = f.finish(result);
+            let lowered =
+                lower(&function, &[], features).unwrap_or_else(|e| panic!("{}: {e}", b.name()));
+            verify(&lowered);
+        }
+    }
+}
+
+/// Divergent and uniform ifs, per-lane and uniform loops, int division.
+#[test]
+fn control_flow_lowers_to_valid_clif() {
+    let mut f = FnBuilder::entry("height", Type::Float);
+    let acc = f.local("acc", Type::Float);
+    let i = f.local("i", Type::Int);
+    let u = f.arg(0);
+    let p = f.push(ExprKind::Param(0), Type::Float);
+    let zero = f.float(0.0);
+    f.store(acc, zero);
+    let divergent = f.binary(BinaryOp::Lt, u, zero);
+    let uniform = f.binary(BinaryOp::Lt, p, zero);
+    let start = f.push(ExprKind::Convert(u), Type::Int);
+    let end = f.int(10);
+    f.if_else(
+        uniform,
+        |f| {
+            f.if_else(
+                divergent,
+                |f| {
+                    f.for_loop(i, start, end, |f| {
+                        let load = f.load(i);
+                        let three = f.int(3);
+                        let q = f.binary(BinaryOp::Div, load, three);
+                        let qf = f.push(ExprKind::Convert(q), Type::Float);
+                        f.store(acc, qf);
+                    });
+                },
+                |f| f.store(acc, u),
+            );
+        },
+        |_| {},
+    );
+    let r = f.load(acc);
+    let function = f.finish(r);
+    let uniformity = Uniformity::analyze(&function);
+    assert!(uniformity.is_uniform(uniform));
+    assert!(uniformity.is_uniform(end));
+    assert!(!uniformity.is_uniform(divergent));
+    assert!(!uniformity.is_uniform(start));
+    // `acc` is stored under a divergent mask, so its load is not uniform.
+    assert!(!uniformity.is_uniform(r));
+    let lowered = lower(&function, &[float_param("p")], Features::BASELINE).unwrap();
+    verify(&lowered);
+}
+
+/// A local only ever stored with uniform values under uniform control stays
+/// uniform; one that a later store in a loop makes per-lane is demoted even
+/// where it was read before that store.
+#[test]
+fn uniformity_is_a_fixed_point_over_loops() {
+    let mut f = FnBuilder::entry("height", Type::Float);
+    let x = f.local("x", Type::Float);
+    let y = f.local("y", Type::Float);
+    let i = f.local("i", Type::Int);
+    let p = f.push(ExprKind::Param(0), Type::Float);
+    f.store(x, p);
+    f.store(y, p);
+    let start = f.int(0);
+    let end = f.int(4);
+    let mut reads = (ExprId(0), ExprId(0));
+    f.for_loop(i, start, end, |f| {
+        let ly = f.load(y);
+        let lx = f.load(x);
+        let sx = f.binary(BinaryOp::Add, lx, p);
+        f.store(x, sx);
+        let u = f.arg(0);
+        f.store(y, u);
+        reads = (lx, ly);
+    });
+    let r = f.load(x);
+    let function = f.finish(r);
+    let uniformity = Uniformity::analyze(&function);
+    assert!(uniformity.is_uniform(reads.0));
+    assert!(uniformity.is_uniform(r));
+    assert!(!uniformity.is_uniform(reads.1));
+    verify(&lower(&function, &[float_param("p")], Features::BASELINE).unwrap());
+}
+
+#[test]
+fn invalid_ir_is_an_error() {
+    // The result was never evaluated.
+    let mut f = FnBuilder::entry("height", Type::Float);
+    let u = f.expr_only(ExprKind::Arg(0), Type::Float);
+    let function = f.finish(u);
+    assert!(lower(&function, &[], Features::BASELINE).is_err());
+    // A param that does not exist.
+    let mut f = FnBuilder::entry("height", Type::Float);
+    let p = f.push(ExprKind::Param(3), Type::Float);
+    let function = f.finish(p);
+    assert!(lower(&function, &[float_param("p")], Features::BASELINE).is_err());
+    // `!` on a float.
+    let mut f = FnBuilder::entry("height", Type::Float);
+    let u = f.arg(0);
+    let n = f.push(ExprKind::Unary(UnaryOp::Not, u), Type::Float);
+    let function = f.finish(n);
+    assert!(lower(&function, &[], Features::BASELINE).is_err());
+}
