@@ -353,13 +353,7 @@ fn check_vector(b: Builtin, width: usize, first: usize) {
         })
         .collect();
     let result = f.compose(&comps);
-    let mut m = module(jit_support::trivial_grad(), vec![]);
-    m.height = {
-        let mut h = FnBuilder::entry("height", Type::Float);
-        let z = h.float(0.0);
-        h.finish(z)
-    };
-    m.albedo = Some(f.finish(result));
+    let m = jit_support::albedo_module(f.finish(result));
     let exact = matches!(b, Builtin::Hash | Builtin::Hash2 | Builtin::Hash3);
     for jit in compile(&m) {
         for n in COUNTS {

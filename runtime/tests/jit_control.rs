@@ -550,13 +550,7 @@ fn int_operations_exact() {
         let lof = f.convert(lo, Type::Float);
         let zero = f.float(0.0);
         let out = f.compose(&[hif, lof, zero]);
-        let mut m = module(jit_support::trivial_grad(), vec![]);
-        m.height = {
-            let mut h = FnBuilder::entry("height", Type::Float);
-            let z = h.float(0.0);
-            h.finish(z)
-        };
-        m.height_grad = f.finish(out);
+        let m = jit_support::grad_module(f.finish(out));
         let jit = JitShader::compile(&m).unwrap();
         let n = u.len();
         let (mut o0, mut o1, mut o2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -597,8 +591,7 @@ fn conversions() {
     let t = f.mul(cf, two);
     let bits = f.add(t, cif);
     let out = f.compose(&[hif, lof, bits]);
-    let mut m = module(jit_support::trivial_grad(), vec![]);
-    m.height_grad = f.finish(out);
+    let m = jit_support::grad_module(f.finish(out));
     let jit = JitShader::compile(&m).unwrap();
     let u = [
         0.0f32,

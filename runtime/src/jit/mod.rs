@@ -139,6 +139,14 @@ fn host_isa() -> Result<OwnedTargetIsa, JitError> {
     let mut flags = settings::builder();
     let host = |e: settings::SetError| JitError::Host(e.to_string());
     flags.set("opt_level", "speed").map_err(host)?;
+    // Cranelift's IR verifier costs compile time; the lowering is tested
+    // against it, so only debug builds keep it as a safety net.
+    let verify = if cfg!(debug_assertions) {
+        "true"
+    } else {
+        "false"
+    };
+    flags.set("enable_verifier", verify).map_err(host)?;
     // cranelift-jit needs absolute, non-PIC code.
     flags.set("use_colocated_libcalls", "false").map_err(host)?;
     flags.set("is_pic", "false").map_err(host)?;

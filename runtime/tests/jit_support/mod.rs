@@ -205,6 +205,33 @@ pub fn trivial_grad() -> Function {
     b.finish(r)
 }
 
+/// `height = 0`, for modules that test another entry point.
+pub fn zero_height() -> Function {
+    let mut b = FnBuilder::entry("height", Type::Float);
+    let z = b.float(0.0);
+    b.finish(z)
+}
+
+/// A module testing `height_grad` (height is 0).
+pub fn grad_module(height_grad: Function) -> Module {
+    Module {
+        params: Vec::new(),
+        height: zero_height(),
+        height_grad,
+        albedo: None,
+    }
+}
+
+/// A module testing `albedo` (height is 0, height_grad a placeholder).
+pub fn albedo_module(albedo: Function) -> Module {
+    Module {
+        params: Vec::new(),
+        height: zero_height(),
+        height_grad: trivial_grad(),
+        albedo: Some(albedo),
+    }
+}
+
 /// A module whose `height` is `height` (and whose other entry points are
 /// placeholders unless given).
 pub fn module(height: Function, params: Vec<Param>) -> Module {

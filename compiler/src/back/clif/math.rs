@@ -18,6 +18,7 @@ use cranelift_codegen::ir::{InstBuilder, Value, types};
 
 use super::emit::{Emit, F32X4, I32X4};
 
+const FRAC_1_PI: f32 = std::f32::consts::FRAC_1_PI;
 const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
 const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
 const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
@@ -42,8 +43,15 @@ const PIO2_PIECES: [u32; 6] = [
 const LN2_HI: f32 = f32::from_bits(0x3f31_8000);
 const LN2_LO: f32 = -2.1219444e-4;
 
-const SIN_COEFFS: [f32; 3] = [-1.9515296e-4, 0.008332161, -0.16666655];
-const COS_COEFFS: [f32; 3] = [2.4433157e-5, -0.0013887316, 0.041666646];
+/// sin(r) = r + r³·P(r²) on [-π/2, π/2] (Chebyshev fit of
+/// (sin(√z)/√z - 1)/z on z ∈ [0, π²/4], rounded to f32).
+const SIN_COEFFS: [f32; 5] = [
+    -2.408019e-8,
+    2.7536464e-6,
+    -1.9841087e-4,
+    0.008333333,
+    -0.16666667,
+];
 const TAN_COEFFS: [f32; 6] = [
     0.009385402,
     0.0031199222,
@@ -83,64 +91,61 @@ const TANH_COEFFS: [f32; 5] = [
 ];
 
 impl Emit<'_> {
-    /// `x = k·π/2 + r` with |r| ≤ π/4 (plus rounding); returns `(r, k)`.
+    /// `x = k·π/2 + r` with |r| ≤ π/4 (plus rounding); returns `(r, k)` (for tan).
     fn reduce_pio2(&mut self, x: Value) -> (Value, Value) {
         let y = self.mul_k(x, FRAC_2_PI);
         let (kf, k) = self.round_magic(y);
+        (self.minus_pio2_multiple(x, kf), k)
+    }
+
+    /// `x - n·(π/2)` for an integer-valued `nf` (exact products, see
+    /// [`PIO2_PIECES`]).
+    fn minus_pio2_multiple(&mut self, x: Value, nf: Value) -> Value {
         let mut r = x;
         for bits in PIO2_PIECES {
             let piece = self.fbits(bits);
-            let p = self.mul(kf, piece);
+            let p = self.mul(nf, piece);
             r = self.sub(r, p);
         }
-        (r, k)
+        r
     }
 
-    /// sin on [-π/4, π/4].
-    fn sin_kernel(&mut self, r: Value, z: Value) -> Value {
+    /// sin on [-π/2, π/2]: `r + r³·P(r²)`, a near-minimax fit (≤ 2.1 ulp
+    /// in f32 arithmetic, one polynomial instead of Cephes' sin/cos pair).
+    fn sin_kernel(&mut self, r: Value) -> Value {
+        let z = self.mul(r, r);
         let p = self.poly(z, &SIN_COEFFS);
         let rz = self.mul(r, z);
         self.madd(rz, p, r)
     }
 
-    /// cos on [-π/4, π/4].
-    fn cos_kernel(&mut self, z: Value) -> Value {
-        let p = self.poly(z, &COS_COEFFS);
-        let zz = self.mul(z, z);
-        let y = self.mul(p, zz);
-        let half_z = self.mul_k(z, 0.5);
-        let y = self.sub(y, half_z);
-        self.add_k(y, 1.0)
-    }
-
-    /// sin(r + k·π/2) from the reduced argument.
-    fn sin_quadrant(&mut self, r: Value, k: Value) -> Value {
-        let z = self.mul(r, r);
-        let s = self.sin_kernel(r, z);
-        let c = self.cos_kernel(z);
-        let one = self.i(1);
-        let odd_bit = self.and(k, one);
-        let zero = self.i(0);
-        let odd = self.icmp(IntCC::NotEqual, odd_bit, zero);
-        let v = self.sel(odd, c, s);
-        // Quadrants 2 and 3 negate: move bit 1 of k into the sign bit.
-        let two = self.i(2);
-        let neg_bit = self.and(k, two);
-        let sign = self.ishl(neg_bit, 30);
-        let sign = self.as_f(sign);
-        self.xor_sign(v, sign)
-    }
-
+    /// `sin(x)`: `x = m·π + r`, `sin(x) = (-1)^m · sin(r)`.
     pub(super) fn sin(&mut self, x: Value) -> Value {
-        let (r, k) = self.reduce_pio2(x);
-        self.sin_quadrant(r, k)
+        let y = self.mul_k(x, FRAC_1_PI);
+        let (mf, m) = self.round_magic(y);
+        let nf = self.add(mf, mf);
+        let r = self.minus_pio2_multiple(x, nf);
+        let s = self.sin_kernel(r);
+        // The low bit of m becomes the sign bit.
+        let sign = self.ishl(m, 31);
+        let sign = self.as_f(sign);
+        self.xor_sign(s, sign)
     }
 
+    /// `cos(x)`: `x = (2m+1)·π/2 + r`, `cos(x) = (-1)^(m+1) · sin(r)`.
     pub(super) fn cos(&mut self, x: Value) -> Value {
-        let (r, k) = self.reduce_pio2(x);
+        let y = self.mul_k(x, FRAC_1_PI);
+        let y = self.add_k(y, -0.5);
+        let (mf, m) = self.round_magic(y);
+        let twice = self.add(mf, mf);
+        let nf = self.add_k(twice, 1.0);
+        let r = self.minus_pio2_multiple(x, nf);
+        let s = self.sin_kernel(r);
         let one = self.i(1);
-        let k = self.b.ins().iadd(k, one);
-        self.sin_quadrant(r, k)
+        let m1 = self.b.ins().iadd(m, one);
+        let sign = self.ishl(m1, 31);
+        let sign = self.as_f(sign);
+        self.xor_sign(s, sign)
     }
 
     pub(super) fn tan(&mut self, x: Value) -> Value {
