@@ -2,6 +2,7 @@
 pub mod ast;
 pub mod lexer;
 pub mod parser;
+pub mod sema;
 
 lalrpop_util::lalrpop_mod!(
     #[allow(clippy::all, clippy::pedantic, unused)]

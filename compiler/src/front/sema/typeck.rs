@@ -1,0 +1,1053 @@
+//! Name resolution and type checking of expressions and function bodies.
+//!
+//! Checking never stops at the first error: a failed subexpression becomes
+//! `TKind::Error`, which later checks accept silently, so one mistake gives
+//! one diagnostic rather than a cascade.
+
+use super::builtins::{self, ArgInfo, Callee, Sig};
+use super::tast::*;
+use super::{ConstEntry, Globals};
+use crate::diag::{Diagnostic, suggest};
+use crate::front::ast::{self, AssignOp, BinOp, Block, ExprKind, Stmt, UnOp};
+use crate::ir::{BinaryOp, ConstValue, Literal, Span, Type, UnaryOp};
+use crate::numeric;
+
+/// A checked expression and, when it is a constant expression of int
+/// literals, its value read as a float (SPEC §2's int-literal rule).
+#[derive(Clone, Debug)]
+pub struct Checked {
+    pub e: TExpr,
+    pub int_const: Option<f32>,
+}
+
+impl Checked {
+    fn plain(e: TExpr) -> Self {
+        Checked { e, int_const: None }
+    }
+
+    fn error(span: Span) -> Self {
+        Checked::plain(TExpr::error(span))
+    }
+
+    fn is_error(&self) -> bool {
+        self.e.is_error()
+    }
+
+    fn info(&self) -> ArgInfo {
+        ArgInfo {
+            ty: self.e.ty,
+            int_const: self.int_const.is_some(),
+        }
+    }
+}
+
+/// What names may refer to in the expression being checked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Context {
+    /// A function body: locals, params, consts, all calls.
+    Function,
+    /// A const value or param default: consts and builtins only.
+    Constant,
+}
+
+pub struct Checker<'g> {
+    g: &'g Globals,
+    pub diags: Vec<Diagnostic>,
+    pub vars: Vec<VarInfo>,
+    scopes: Vec<Vec<(String, VarId)>>,
+    ret: Type,
+    ctx: Context,
+    /// Calls to user functions made by this body, for the recursion check.
+    pub calls: Vec<(FnId, Span)>,
+}
+
+fn lit(l: Literal, span: Span) -> TExpr {
+    TExpr {
+        kind: TKind::Lit(l),
+        ty: l.ty(),
+        span,
+    }
+}
+
+fn float_lit(x: f32, span: Span) -> TExpr {
+    lit(Literal::Float(x), span)
+}
+
+fn swizzle_index(c: char) -> Option<(u8, u8)> {
+    // (index, set): set 0 is xyzw, set 1 is rgba.
+    match c {
+        'x' => Some((0, 0)),
+        'y' => Some((1, 0)),
+        'z' => Some((2, 0)),
+        'w' => Some((3, 0)),
+        'r' => Some((0, 1)),
+        'g' => Some((1, 1)),
+        'b' => Some((2, 1)),
+        'a' => Some((3, 1)),
+        _ => None,
+    }
+}
+
+fn binary_op(op: BinOp) -> BinaryOp {
+    match op {
+        BinOp::Or => BinaryOp::Or,
+        BinOp::And => BinaryOp::And,
+        BinOp::Eq => BinaryOp::Eq,
+        BinOp::Ne => BinaryOp::Ne,
+        BinOp::Lt => BinaryOp::Lt,
+        BinOp::Le => BinaryOp::Le,
+        BinOp::Gt => BinaryOp::Gt,
+        BinOp::Ge => BinaryOp::Ge,
+        BinOp::Add => BinaryOp::Add,
+        BinOp::Sub => BinaryOp::Sub,
+        BinOp::Mul => BinaryOp::Mul,
+        BinOp::Div => BinaryOp::Div,
+        BinOp::Mod => BinaryOp::Mod,
+    }
+}
+
+/// Folds an int-literal constant under float semantics.
+fn fold_float(op: BinOp, a: f32, b: f32) -> Option<f32> {
+    match op {
+        BinOp::Add => Some(a + b),
+        BinOp::Sub => Some(a - b),
+        BinOp::Mul => Some(a * b),
+        BinOp::Div => Some(a / b),
+        BinOp::Mod => Some(numeric::float_mod(a, b)),
+        _ => None,
+    }
+}
+
+impl<'g> Checker<'g> {
+    pub fn new(g: &'g Globals, ret: Type, ctx: Context) -> Self {
+        Checker {
+            g,
+            diags: Vec::new(),
+            vars: Vec::new(),
+            scopes: vec![Vec::new()],
+            ret,
+            ctx,
+            calls: Vec::new(),
+        }
+    }
+
+    fn err(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    // ----- scopes ---------------------------------------------------------
+
+    /// Declares a binding in the innermost scope, reporting a duplicate.
+    pub fn declare(&mut self, name: &ast::Ident, ty: Type, kind: VarKind) -> VarId {
+        let id = self.vars.len();
+        if let Some(&(_, prev)) = self
+            .scopes
+            .last()
+            .and_then(|s| s.iter().find(|(n, _)| *n == name.name))
+        {
+            let prev_span = self.vars.get(prev).map(|v| v.span).unwrap_or(name.span);
+            self.err(
+                Diagnostic::error(
+                    format!("`{}` is already declared in this block", name.name),
+                    name.span,
+                    "declared again here",
+                )
+                .with_secondary(prev_span, "first declared here")
+                .with_help("use another name, or assign with `=` if it is a `var`"),
+            );
+        }
+        self.vars.push(VarInfo {
+            name: name.name.clone(),
+            ty,
+            kind,
+            span: name.span,
+        });
+        if let Some(scope) = self.scopes.last_mut() {
+            scope.push((name.name.clone(), id));
+        }
+        id
+    }
+
+    fn lookup_var(&self, name: &str) -> Option<VarId> {
+        self.scopes
+            .iter()
+            .rev()
+            .flat_map(|s| s.iter().rev())
+            .find(|(n, _)| n == name)
+            .map(|&(_, id)| id)
+    }
+
+    fn visible_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self
+            .scopes
+            .iter()
+            .flat_map(|s| s.iter().map(|(n, _)| n.clone()))
+            .collect();
+        names.extend(self.g.consts.keys().cloned());
+        names.extend(self.g.params.iter().map(|p| p.name.clone()));
+        names
+    }
+
+    // ----- coercions ------------------------------------------------------
+
+    /// The expression as type `want`, applying the int-literal rule (and,
+    /// with `splat`, a float standing for a vector). `None` when impossible.
+    fn convert(&self, c: &Checked, want: Type, splat: bool) -> Option<TExpr> {
+        let span = c.e.span;
+        if c.e.ty == want || c.is_error() {
+            return Some(c.e.clone());
+        }
+        let as_float = match (c.int_const, c.e.ty) {
+            (Some(v), _) => Some(float_lit(v, span)),
+            (None, Type::Float) => Some(c.e.clone()),
+            _ => None,
+        };
+        if want == Type::Float {
+            return as_float.filter(|_| c.int_const.is_some());
+        }
+        if splat && want.is_vector() {
+            return as_float.map(|f| TExpr {
+                kind: TKind::Splat(Box::new(f)),
+                ty: want,
+                span,
+            });
+        }
+        None
+    }
+
+    /// Converts for an assignment, `let x: T`, a return: reports a mismatch.
+    pub fn expect(&mut self, c: Checked, want: Type, what: &str) -> TExpr {
+        if let Some(e) = self.convert(&c, want, false) {
+            return e;
+        }
+        let mut d = Diagnostic::error(
+            format!("mismatched types: {what} expects `{want}`, found `{}`", c.e.ty),
+            c.e.span,
+            format!("this is `{}`", c.e.ty),
+        );
+        if want == Type::Float && c.e.ty == Type::Int {
+            d = d.with_help("convert an int variable with `float(...)`");
+        } else if want == Type::Int && c.e.ty == Type::Float {
+            d = d.with_help("convert with `int(...)` (truncates toward zero)");
+        } else if want.is_vector() && c.e.ty == Type::Float {
+            d = d.with_help(format!("splat it with `{want}(...)`"));
+        }
+        self.err(d);
+        TExpr::error(c.e.span)
+    }
+
+    // ----- expressions ----------------------------------------------------
+
+    pub fn expr(&mut self, e: &ast::Expr) -> Checked {
+        let span = e.span;
+        match &e.kind {
+            ExprKind::Error => Checked::error(span),
+            ExprKind::Int(text) => self.int_literal(text, span, false),
+            ExprKind::Float(text) => match text.parse::<f32>() {
+                Ok(v) if v.is_finite() => Checked::plain(float_lit(v, span)),
+                _ => {
+                    self.err(Diagnostic::error(
+                        "float literal out of range",
+                        span,
+                        "larger than the largest f32",
+                    ));
+                    Checked::error(span)
+                }
+            },
+            ExprKind::Bool(b) => Checked::plain(lit(Literal::Bool(*b), span)),
+            ExprKind::Name(id) => self.name(id),
+            ExprKind::Unary(op, inner) => self.unary(*op, inner, span),
+            ExprKind::Chain(first, rest) => {
+                let mut acc = self.expr(first);
+                for (op, op_span, rhs) in rest {
+                    let r = self.expr(rhs);
+                    acc = self.binary(*op, *op_span, acc, r);
+                }
+                acc
+            }
+            ExprKind::Ternary(c, a, b) => self.ternary(c, a, b, span),
+            ExprKind::Call(callee, args) => self.call(callee, args, span),
+            ExprKind::Swizzle(base, field) => self.swizzle(base, field, span),
+        }
+    }
+
+    fn int_literal(&mut self, text: &str, span: Span, negated: bool) -> Checked {
+        let value = text.parse::<i64>().ok().filter(|v| {
+            *v <= i64::from(i32::MAX) || (negated && *v == i64::from(i32::MAX) + 1)
+        });
+        match value {
+            Some(v) => {
+                let v = if negated { -v } else { v };
+                Checked {
+                    e: lit(Literal::Int(v as i32), span),
+                    int_const: Some(v as f32),
+                }
+            }
+            None => {
+                self.err(
+                    Diagnostic::error(
+                        "integer literal out of range",
+                        span,
+                        "does not fit in an i32",
+                    )
+                    .with_help("ints are 32-bit: -2147483648..2147483647; use a float literal (`1e10`) for large values"),
+                );
+                Checked::error(span)
+            }
+        }
+    }
+
+    fn name(&mut self, id: &ast::Ident) -> Checked {
+        let span = id.span;
+        if let Some(var) = self.lookup_var(&id.name) {
+            let ty = self.vars.get(var).map_or(Type::Float, |v| v.ty);
+            return Checked::plain(TExpr {
+                kind: TKind::Var(var),
+                ty,
+                span,
+            });
+        }
+        if let Some(entry) = self.g.consts.get(&id.name) {
+            return match entry {
+                ConstEntry::Value(v) => {
+                    let ty = v.ty();
+                    Checked::plain(TExpr {
+                        kind: TKind::Const(v.clone()),
+                        ty,
+                        span,
+                    })
+                }
+                ConstEntry::Failed => Checked::error(span),
+            };
+        }
+        if let Some(index) = self.g.params.iter().position(|p| p.name == id.name) {
+            if self.ctx == Context::Constant {
+                self.err(
+                    Diagnostic::error(
+                        format!("`{}` is a param, not a constant", id.name),
+                        span,
+                        "params are not known at compile time",
+                    )
+                    .with_help("param defaults, ranges and consts may use only literals and consts"),
+                );
+                return Checked::error(span);
+            }
+            let ty = self.g.params.get(index).map_or(Type::Float, |p| p.ty);
+            return Checked::plain(TExpr {
+                kind: TKind::Param(index as u32),
+                ty,
+                span,
+            });
+        }
+        let mut d = Diagnostic::error(
+            format!("cannot find `{}` in this scope", id.name),
+            span,
+            "not found",
+        );
+        let names = self.visible_names();
+        if let Some(s) = suggest(&id.name, names.iter().map(String::as_str)) {
+            d = d.with_help(format!("did you mean `{s}`?"));
+        } else if self.g.fns_by_name.contains_key(&id.name)
+            || builtins::builtin_sigs(&id.name).is_some()
+        {
+            d = d.with_help(format!("`{}` is a function: call it with `(...)`", id.name));
+        }
+        self.err(d);
+        Checked::error(span)
+    }
+
+    fn unary(&mut self, op: UnOp, inner: &ast::Expr, span: Span) -> Checked {
+        if let (UnOp::Neg, ExprKind::Int(text)) = (op, &inner.kind) {
+            // `-2147483648` is a literal, not the negation of an overflow.
+            let mut c = self.int_literal(text, span, true);
+            c.e.span = span;
+            return c;
+        }
+        let c = self.expr(inner);
+        if c.is_error() {
+            return Checked::error(span);
+        }
+        match op {
+            UnOp::Neg if c.e.ty != Type::Bool => Checked {
+                int_const: c.int_const.map(|v| -v),
+                e: TExpr {
+                    ty: c.e.ty,
+                    kind: TKind::Unary(UnaryOp::Neg, Box::new(c.e)),
+                    span,
+                },
+            },
+            UnOp::Not if c.e.ty == Type::Bool => Checked::plain(TExpr {
+                ty: Type::Bool,
+                kind: TKind::Unary(UnaryOp::Not, Box::new(c.e)),
+                span,
+            }),
+            UnOp::Neg => {
+                self.err(Diagnostic::error(
+                    "cannot negate a `bool`",
+                    span,
+                    "`-` takes int, float or vectors",
+                ).with_help("use `!` for logical not"));
+                Checked::error(span)
+            }
+            UnOp::Not => {
+                self.err(Diagnostic::error(
+                    format!("`!` takes a bool, found `{}`", c.e.ty),
+                    span,
+                    "not a bool",
+                ));
+                Checked::error(span)
+            }
+        }
+    }
+
+    fn mismatch(&mut self, op: BinOp, op_span: Span, l: &Checked, r: &Checked, why: &str) -> Checked {
+        let mut d = Diagnostic::error(
+            format!(
+                "cannot apply `{}` to `{}` and `{}`",
+                op.symbol(),
+                l.e.ty,
+                r.e.ty
+            ),
+            op_span,
+            why.to_string(),
+        )
+        .with_secondary(l.e.span, format!("`{}`", l.e.ty))
+        .with_secondary(r.e.span, format!("`{}`", r.e.ty));
+        let int_float = |a: Type, b: Type| a == Type::Int && (b.is_floatlike());
+        if int_float(l.e.ty, r.e.ty) || int_float(r.e.ty, l.e.ty) {
+            d = d.with_help("an int variable needs `float(...)` to mix with floats");
+        }
+        self.err(d);
+        Checked::error(l.e.span.to(r.e.span))
+    }
+
+    pub fn binary(&mut self, op: BinOp, op_span: Span, l: Checked, r: Checked) -> Checked {
+        let span = l.e.span.to(r.e.span);
+        if l.is_error() || r.is_error() {
+            return Checked::error(span);
+        }
+        let (lt, rt) = (l.e.ty, r.e.ty);
+        let ir_op = binary_op(op);
+        let make = |a: TExpr, b: TExpr, ty: Type| TExpr {
+            kind: TKind::Binary(ir_op, Box::new(a), Box::new(b)),
+            ty,
+            span,
+        };
+        match op {
+            BinOp::And | BinOp::Or => {
+                if lt == Type::Bool && rt == Type::Bool {
+                    Checked::plain(make(l.e, r.e, Type::Bool))
+                } else {
+                    self.mismatch(op, op_span, &l, &r, "takes two bools")
+                }
+            }
+            BinOp::Eq | BinOp::Ne | BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
+                let equality = matches!(op, BinOp::Eq | BinOp::Ne);
+                if lt.is_vector() || rt.is_vector() {
+                    return self.mismatch(op, op_span, &l, &r, "comparisons take scalars");
+                }
+                if lt == rt && (lt != Type::Bool || equality) {
+                    return Checked::plain(make(l.e, r.e, Type::Bool));
+                }
+                match (self.convert(&l, Type::Float, false), self.convert(&r, Type::Float, false)) {
+                    (Some(a), Some(b)) if lt != Type::Bool && rt != Type::Bool => {
+                        Checked::plain(make(a, b, Type::Bool))
+                    }
+                    _ => self.mismatch(op, op_span, &l, &r, "operands of different types"),
+                }
+            }
+            BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Mod => {
+                if lt == Type::Bool || rt == Type::Bool {
+                    return self.mismatch(op, op_span, &l, &r, "arithmetic on a bool");
+                }
+                if lt == Type::Int && rt == Type::Int {
+                    let int_const = match (l.int_const, r.int_const) {
+                        (Some(a), Some(b)) => fold_float(op, a, b),
+                        _ => None,
+                    };
+                    return Checked {
+                        e: make(l.e, r.e, Type::Int),
+                        int_const,
+                    };
+                }
+                // Float arithmetic: the wider operand decides the type.
+                let ty = if lt.is_vector() { lt } else if rt.is_vector() { rt } else { Type::Float };
+                match (self.convert(&l, ty, true), self.convert(&r, ty, true)) {
+                    (Some(a), Some(b)) if !(lt.is_vector() && rt.is_vector() && lt != rt) => {
+                        Checked::plain(make(a, b, ty))
+                    }
+                    _ => self.mismatch(op, op_span, &l, &r, "operands of different types"),
+                }
+            }
+        }
+    }
+
+    fn ternary(&mut self, c: &ast::Expr, a: &ast::Expr, b: &ast::Expr, span: Span) -> Checked {
+        let cond = self.expr(c);
+        let a = self.expr(a);
+        let b = self.expr(b);
+        if cond.is_error() || a.is_error() || b.is_error() {
+            return Checked::error(span);
+        }
+        let cond = self.expect(cond, Type::Bool, "the condition of `?:`");
+        let (at, bt) = (a.e.ty, b.e.ty);
+        let ty = if at == bt {
+            at
+        } else if at.is_floatlike() && b.int_const.is_some() {
+            at
+        } else if bt.is_floatlike() && a.int_const.is_some() {
+            bt
+        } else {
+            self.err(
+                Diagnostic::error(
+                    format!("the arms of `?:` have different types: `{at}` and `{bt}`"),
+                    span,
+                    "both arms must have one type",
+                )
+                .with_secondary(a.e.span, format!("`{at}`"))
+                .with_secondary(b.e.span, format!("`{bt}`")),
+            );
+            return Checked::error(span);
+        };
+        let int_const = match (at == Type::Int && bt == Type::Int, a.int_const, b.int_const) {
+            (true, Some(_), Some(_)) => None,
+            _ => None,
+        };
+        let (Some(ae), Some(be)) = (self.convert(&a, ty, false), self.convert(&b, ty, false)) else {
+            return Checked::error(span);
+        };
+        Checked {
+            e: TExpr {
+                kind: TKind::Select(Box::new(cond), Box::new(ae), Box::new(be)),
+                ty,
+                span,
+            },
+            int_const,
+        }
+    }
+
+    fn swizzle(&mut self, base: &ast::Expr, field: &ast::Ident, span: Span) -> Checked {
+        let b = self.expr(base);
+        if b.is_error() {
+            return Checked::error(span);
+        }
+        let Some(indices) = self.swizzle_indices(field, b.e.ty) else {
+            return Checked::error(span);
+        };
+        if let [only] = indices.as_slice() {
+            return Checked::plain(TExpr {
+                kind: TKind::Extract(Box::new(b.e), *only),
+                ty: Type::Float,
+                span,
+            });
+        }
+        let ty = Type::float_of_width(indices.len()).unwrap_or(Type::Float);
+        Checked::plain(TExpr {
+            kind: TKind::Swizzle(Box::new(b.e), indices),
+            ty,
+            span,
+        })
+    }
+
+    /// Validates a swizzle on a value of type `base`, reporting problems.
+    fn swizzle_indices(&mut self, field: &ast::Ident, base: Type) -> Option<Vec<u8>> {
+        if !base.is_vector() {
+            self.err(
+                Diagnostic::error(
+                    format!("`{base}` has no components to swizzle"),
+                    field.span,
+                    format!("`.{}` needs a vector", field.name),
+                ),
+            );
+            return None;
+        }
+        let mut indices = Vec::new();
+        let mut set = None;
+        for c in field.name.chars() {
+            let Some((index, s)) = swizzle_index(c) else {
+                self.err(
+                    Diagnostic::error(
+                        format!("unknown swizzle component `{c}` in `.{}`", field.name),
+                        field.span,
+                        "components are x y z w or r g b a",
+                    ),
+                );
+                return None;
+            };
+            if *set.get_or_insert(s) != s {
+                self.err(
+                    Diagnostic::error(
+                        format!("swizzle `.{}` mixes `xyzw` and `rgba`", field.name),
+                        field.span,
+                        "use one set of letters per swizzle",
+                    ),
+                );
+                return None;
+            }
+            if usize::from(index) >= base.width() {
+                self.err(
+                    Diagnostic::error(
+                        format!("`{base}` has no component `{c}`"),
+                        field.span,
+                        format!("`{base}` has {} components", base.width()),
+                    ),
+                );
+                return None;
+            }
+            indices.push(index);
+        }
+        if indices.len() > 4 {
+            self.err(
+                Diagnostic::error(
+                    format!("swizzle `.{}` is longer than 4 components", field.name),
+                    field.span,
+                    "at most 4",
+                ),
+            );
+            return None;
+        }
+        Some(indices)
+    }
+
+    fn call(&mut self, callee: &ast::Ident, args: &[ast::Expr], span: Span) -> Checked {
+        let checked: Vec<Checked> = args.iter().map(|a| self.expr(a)).collect();
+        if checked.iter().any(Checked::is_error) {
+            return Checked::error(span);
+        }
+        match callee.name.as_str() {
+            "vec2" | "vec3" | "vec4" => return self.construct_vector(callee, checked, span),
+            "float" | "int" => return self.construct_scalar(callee, checked, span),
+            _ => {}
+        }
+        let mut sigs: Vec<Sig> = Vec::new();
+        if let Some(ids) = self.g.fns_by_name.get(&callee.name) {
+            for &id in ids {
+                if let Some(f) = self.g.fns.get(id) {
+                    sigs.push(Sig {
+                        callee: Callee::User(id),
+                        params: f.params.clone(),
+                        ret: f.ret,
+                        splat: false,
+                    });
+                }
+            }
+        }
+        if let Some(b) = builtins::builtin_sigs(&callee.name) {
+            sigs.extend(b);
+        }
+        if sigs.is_empty() {
+            let mut d = Diagnostic::error(
+                format!("cannot find function `{}`", callee.name),
+                callee.span,
+                "not a builtin or a function of this file",
+            );
+            let mut names: Vec<&str> = builtins::builtin_names().collect();
+            names.extend(self.g.fns_by_name.keys().map(String::as_str));
+            if let Some(s) = suggest(&callee.name, names) {
+                d = d.with_help(format!("did you mean `{s}`?"));
+            }
+            self.err(d);
+            return Checked::error(span);
+        }
+        let infos: Vec<ArgInfo> = checked.iter().map(Checked::info).collect();
+        let mut best: Option<(u32, usize)> = None;
+        let mut tied = false;
+        for (i, sig) in sigs.iter().enumerate() {
+            if let Some(cost) = builtins::sig_cost(&infos, sig) {
+                match best {
+                    Some((c, _)) if c < cost => {}
+                    Some((c, prev)) if c == cost => {
+                        // A user function beats a builtin of the same cost.
+                        let prev_user = matches!(sigs.get(prev).map(|s| s.callee), Some(Callee::User(_)));
+                        let this_user = matches!(sig.callee, Callee::User(_));
+                        if this_user && !prev_user {
+                            best = Some((cost, i));
+                        } else if this_user == prev_user {
+                            tied = true;
+                        }
+                    }
+                    _ => {
+                        best = Some((cost, i));
+                        tied = false;
+                    }
+                }
+            }
+        }
+        let arg_types: Vec<&str> = infos.iter().map(|a| a.ty.name()).collect();
+        let Some((_, index)) = best else {
+            let mut d = Diagnostic::error(
+                format!(
+                    "no overload of `{}` takes ({})",
+                    callee.name,
+                    arg_types.join(", ")
+                ),
+                span,
+                "no matching signature",
+            );
+            for sig in sigs.iter().take(10) {
+                d = d.with_note(format!("candidate: {}", builtins::describe(&callee.name, sig)));
+            }
+            if sigs.iter().any(|s| s.splat) {
+                d = d.with_note("a float may stand for a vector argument of a componentwise builtin");
+            }
+            if infos.iter().any(|a| a.ty == Type::Int && !a.int_const) {
+                d = d.with_help("an int variable needs `float(...)` to be passed as a float");
+            }
+            self.err(d);
+            return Checked::error(span);
+        };
+        if tied {
+            self.err(Diagnostic::error(
+                format!("ambiguous call to `{}` with ({})", callee.name, arg_types.join(", ")),
+                span,
+                "more than one overload matches equally well",
+            ));
+            return Checked::error(span);
+        }
+        let Some(sig) = sigs.get(index).cloned() else {
+            return Checked::error(span);
+        };
+        let mut args_out = Vec::with_capacity(checked.len());
+        for (c, &p) in checked.iter().zip(&sig.params) {
+            match self.convert(c, p, sig.splat) {
+                Some(e) => args_out.push(e),
+                None => return Checked::error(span),
+            }
+        }
+        let kind = match sig.callee {
+            Callee::Builtin(b) => TKind::Builtin(b, args_out),
+            Callee::Op(op) => {
+                let mut it = args_out.into_iter();
+                match (it.next(), it.next()) {
+                    (Some(a), Some(b)) => TKind::Binary(op, Box::new(a), Box::new(b)),
+                    _ => return Checked::error(span),
+                }
+            }
+            Callee::User(id) => {
+                if self.ctx == Context::Constant {
+                    self.err(
+                        Diagnostic::error(
+                            format!("constant expressions cannot call `{}`", callee.name),
+                            span,
+                            "a function call",
+                        )
+                        .with_help("consts and param defaults may use literals, other consts, operators and builtins"),
+                    );
+                    return Checked::error(span);
+                }
+                self.calls.push((id, span));
+                TKind::Call(id, args_out)
+            }
+        };
+        Checked::plain(TExpr {
+            kind,
+            ty: sig.ret,
+            span,
+        })
+    }
+
+    fn construct_vector(&mut self, callee: &ast::Ident, args: Vec<Checked>, span: Span) -> Checked {
+        let ty = match callee.name.as_str() {
+            "vec2" => Type::Vec2,
+            "vec3" => Type::Vec3,
+            _ => Type::Vec4,
+        };
+        if let [one] = args.as_slice() {
+            if one.e.ty == ty {
+                return Checked::plain(one.e.clone());
+            }
+            if let Some(e) = self.convert(one, ty, true) {
+                return Checked::plain(TExpr { span, ..e });
+            }
+        }
+        let mut parts = Vec::with_capacity(args.len());
+        let mut width = 0;
+        for a in &args {
+            let part = if a.e.ty.is_vector() {
+                Some(a.e.clone())
+            } else {
+                self.convert(a, Type::Float, false)
+            };
+            match part {
+                Some(p) => {
+                    width += p.ty.width();
+                    parts.push(p);
+                }
+                None => {
+                    self.err(
+                        Diagnostic::error(
+                            format!("`{}` takes floats and float vectors, found `{}`", callee.name, a.e.ty),
+                            a.e.span,
+                            format!("this is `{}`", a.e.ty),
+                        )
+                        .with_help(if a.e.ty == Type::Int { "convert with `float(...)`" } else { "pass float components" }),
+                    );
+                    return Checked::error(span);
+                }
+            }
+        }
+        if width != ty.width() {
+            self.err(
+                Diagnostic::error(
+                    format!(
+                        "`{}` needs {} components, found {width}",
+                        callee.name,
+                        ty.width()
+                    ),
+                    span,
+                    format!("{width} components given"),
+                )
+                .with_help(format!(
+                    "pass one float to splat it, or components adding up to {}",
+                    ty.width()
+                )),
+            );
+            return Checked::error(span);
+        }
+        Checked::plain(TExpr {
+            kind: TKind::Compose(parts),
+            ty,
+            span,
+        })
+    }
+
+    fn construct_scalar(&mut self, callee: &ast::Ident, args: Vec<Checked>, span: Span) -> Checked {
+        let want = if callee.name == "float" { Type::Float } else { Type::Int };
+        let [one] = args.as_slice() else {
+            self.err(Diagnostic::error(
+                format!("`{}(...)` takes one argument, found {}", callee.name, args.len()),
+                span,
+                "one argument expected",
+            ));
+            return Checked::error(span);
+        };
+        if one.e.ty == want {
+            return Checked {
+                e: TExpr { span, ..one.e.clone() },
+                int_const: one.int_const,
+            };
+        }
+        if want == Type::Float && let Some(v) = one.int_const {
+            return Checked::plain(float_lit(v, span));
+        }
+        if one.e.ty.is_vector() {
+            self.err(
+                Diagnostic::error(
+                    format!("`{}(...)` takes a scalar, found `{}`", callee.name, one.e.ty),
+                    span,
+                    "a vector",
+                )
+                .with_help("pick a component first, e.g. `.x`"),
+            );
+            return Checked::error(span);
+        }
+        Checked::plain(TExpr {
+            kind: TKind::Convert(Box::new(one.e.clone())),
+            ty: want,
+            span,
+        })
+    }
+
+    // ----- statements -----------------------------------------------------
+
+    pub fn push_scope(&mut self) {
+        self.scopes.push(Vec::new());
+    }
+
+    pub fn pop_scope(&mut self) {
+        self.scopes.pop();
+    }
+
+    pub fn block(&mut self, b: &Block) -> Vec<TStmt> {
+        self.push_scope();
+        let out = self.stmts(&b.stmts);
+        self.pop_scope();
+        out
+    }
+
+    fn stmts(&mut self, stmts: &[Stmt]) -> Vec<TStmt> {
+        stmts.iter().filter_map(|s| self.stmt(s)).collect()
+    }
+
+    fn stmt(&mut self, s: &Stmt) -> Option<TStmt> {
+        match s {
+            Stmt::Let {
+                mutable,
+                name,
+                ty,
+                value,
+                ..
+            } => {
+                let c = self.expr(value);
+                let value = match ty {
+                    Some(t) => self.expect(c, t.ty, &format!("`{}`", name.name)),
+                    None => c.e,
+                };
+                let kind = if *mutable { VarKind::Var } else { VarKind::Let };
+                let var = self.declare(name, value.ty, kind);
+                Some(TStmt::Let { var, value })
+            }
+            Stmt::Assign {
+                target,
+                component,
+                op,
+                value,
+                span,
+            } => self.assign(target, component.as_ref(), *op, value, *span),
+            Stmt::If(i) => Some(self.if_stmt(i)),
+            Stmt::For {
+                var,
+                start,
+                end,
+                body,
+                span,
+            } => {
+                let s = self.expr(start);
+                let s = self.expect(s, Type::Int, "a `for` range");
+                let e = self.expr(end);
+                let e = self.expect(e, Type::Int, "a `for` range");
+                self.push_scope();
+                let v = self.declare(var, Type::Int, VarKind::Loop);
+                let body = self.block(body);
+                self.pop_scope();
+                Some(TStmt::For {
+                    var: v,
+                    start: s,
+                    end: e,
+                    body,
+                    span: *span,
+                })
+            }
+            Stmt::Return { value, .. } => {
+                let c = self.expr(value);
+                let ret = self.ret;
+                Some(TStmt::Return(self.expect(c, ret, "this function's return type")))
+            }
+            Stmt::Block(b) => Some(TStmt::Block(self.block(b))),
+        }
+    }
+
+    fn if_stmt(&mut self, i: &ast::IfStmt) -> TStmt {
+        let c = self.expr(&i.cond);
+        let cond = self.expect(c, Type::Bool, "an `if` condition");
+        let then = self.block(&i.then);
+        let otherwise = match &i.otherwise {
+            None => Vec::new(),
+            Some(ast::Else::Block(b)) => self.block(b),
+            Some(ast::Else::If(inner)) => vec![self.if_stmt(inner)],
+        };
+        TStmt::If {
+            cond,
+            then,
+            otherwise,
+            span: i.span,
+        }
+    }
+
+    fn assign(
+        &mut self,
+        target: &ast::Ident,
+        component: Option<&ast::Ident>,
+        op: AssignOp,
+        value: &ast::Expr,
+        span: Span,
+    ) -> Option<TStmt> {
+        let rhs = self.expr(value);
+        let Some(var) = self.lookup_var(&target.name) else {
+            let what = if self.g.params.iter().any(|p| p.name == target.name) {
+                Some("params are read-only")
+            } else if self.g.consts.contains_key(&target.name) {
+                Some("consts cannot be assigned")
+            } else {
+                None
+            };
+            match what {
+                Some(why) => self.err(Diagnostic::error(
+                    format!("cannot assign to `{}`", target.name),
+                    target.span,
+                    why,
+                )),
+                None => {
+                    let _ = self.name(target);
+                }
+            }
+            return None;
+        };
+        let info = self.vars.get(var).cloned()?;
+        if info.kind != VarKind::Var {
+            let (why, help) = match info.kind {
+                VarKind::Let => ("a `let` binding is immutable", "declare it with `var` to assign it"),
+                VarKind::FnParam => ("function parameters are immutable", "copy it into a `var` first"),
+                _ => ("the loop variable is read-only", "copy it into a `var` first"),
+            };
+            self.err(
+                Diagnostic::error(format!("cannot assign to `{}`", target.name), target.span, why)
+                    .with_secondary(info.span, "declared here")
+                    .with_help(help),
+            );
+            return None;
+        }
+        let current = TExpr {
+            kind: TKind::Var(var),
+            ty: info.ty,
+            span: target.span,
+        };
+        let (index, current, want) = match component {
+            None => (None, current, info.ty),
+            Some(c) => {
+                let indices = self.swizzle_indices(c, info.ty)?;
+                let [index] = indices.as_slice() else {
+                    self.err(Diagnostic::error(
+                        "only one component can be assigned at a time",
+                        c.span,
+                        "a single component such as `.x`",
+                    ));
+                    return None;
+                };
+                let cur = TExpr {
+                    kind: TKind::Extract(Box::new(current), *index),
+                    ty: Type::Float,
+                    span: target.span.to(c.span),
+                };
+                (Some(*index), cur, Type::Float)
+            }
+        };
+        let combined = match op {
+            AssignOp::Set => rhs,
+            AssignOp::Add | AssignOp::Sub | AssignOp::Mul | AssignOp::Div => {
+                let bop = match op {
+                    AssignOp::Add => BinOp::Add,
+                    AssignOp::Sub => BinOp::Sub,
+                    AssignOp::Mul => BinOp::Mul,
+                    _ => BinOp::Div,
+                };
+                self.binary(bop, span, Checked::plain(current), rhs)
+            }
+        };
+        let value = self.expect(combined, want, &format!("`{}`", target.name));
+        Some(TStmt::Assign {
+            var,
+            component: index,
+            value,
+        })
+    }
+}
+
+/// Whether every path through `stmts` ends in a `return` (a `for` never counts).
+pub fn definitely_returns(stmts: &[TStmt]) -> bool {
+    stmts.iter().any(|s| match s {
+        TStmt::Return(_) => true,
+        TStmt::Block(b) => definitely_returns(b),
+        TStmt::If { then, otherwise, .. } => definitely_returns(then) && definitely_returns(otherwise),
+        _ => false,
+    })
+}
+
+/// Converts a checked constant to a value (the caller evaluates the TExpr).
+pub fn const_literal(v: &ConstValue, span: Span) -> TExpr {
+    TExpr {
+        kind: TKind::Const(v.clone()),
+        ty: v.ty(),
+        span,
+    }
+}

@@ -1,0 +1,290 @@
+//! Argument parsing and the subcommands.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use wrinkle_compiler::ir::ParamValues;
+use wrinkle_compiler::{Compiled, interp, params};
+
+#[derive(Parser)]
+#[command(name = "wrinkle", version, about = "Compiler for procedural bump maps")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    Jit,
+    Interp,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Emit {
+    /// The optimised IR of every entry point, after autodiff.
+    Ir,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Format {
+    Human,
+    Json,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check a file and print its diagnostics.
+    Check {
+        /// The `.bump` file (`-` reads standard input).
+        file: String,
+        /// Also print an intermediate form.
+        #[arg(long)]
+        emit: Option<Emit>,
+        /// Diagnostics as rendered text or JSON lines.
+        #[arg(long, value_enum, default_value = "human")]
+        format: Format,
+    },
+    /// Evaluate F, F_u and F_v at points.
+    Eval {
+        /// The `.bump` file (`-` reads standard input).
+        file: String,
+        /// A point `U,V` (repeatable).
+        #[arg(long = "at", required = true, allow_hyphen_values = true, value_name = "U,V")]
+        at: Vec<String>,
+        /// Set a param: `NAME=VALUE` (vectors as `x,y,z`).
+        #[arg(long = "param", allow_hyphen_values = true, value_name = "NAME=VALUE")]
+        param: Vec<String>,
+        #[arg(long, value_enum, default_value = "jit")]
+        backend: Backend,
+        /// One JSON object per point.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A user-facing failure: the message is printed as is, exit status 1.
+struct Failure(String);
+
+impl From<String> for Failure {
+    fn from(s: String) -> Self {
+        Failure(s)
+    }
+}
+
+pub fn run() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let result = match cli.command {
+        Command::Check { file, emit, format } => check(&file, emit, format),
+        Command::Eval {
+            file,
+            at,
+            param,
+            backend,
+            json,
+        } => eval(&file, &at, &param, backend, json),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(Failure(msg)) => {
+            if !msg.is_empty() {
+                eprint!("{msg}");
+                if !msg.ends_with('\n') {
+                    eprintln!();
+                }
+            }
+            1
+        }
+    }
+}
+
+/// Reads a source file or standard input (`-`), as bytes.
+fn read_source(file: &str) -> Result<(Vec<u8>, String), Failure> {
+    if file == "-" {
+        let mut buf = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut buf)
+            .map_err(|e| Failure(format!("error: cannot read standard input: {e}")))?;
+        return Ok((buf, "<stdin>".to_string()));
+    }
+    let path = Path::new(file);
+    // Refuse huge files before reading them whole.
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.len() > (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4
+    {
+        return Err(Failure(format!(
+            "error: {file}: source file too large: {} bytes (the limit is 1 MiB)",
+            meta.len()
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Failure(format!("error: cannot read {file}: {e}")))?;
+    Ok((bytes, file.to_string()))
+}
+
+fn compile_file(file: &str) -> Result<Compiled, Failure> {
+    let (bytes, name) = read_source(file)?;
+    wrinkle_compiler::compile_bytes(&bytes, &name).map_err(|e| Failure(e.render()))
+}
+
+fn json_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> {
+    let (bytes, name) = read_source(file)?;
+    match wrinkle_compiler::compile_bytes(&bytes, &name) {
+        Ok(compiled) => {
+            if emit == Some(Emit::Ir) {
+                print!("{}", wrinkle_compiler::ir::print::print_module(&compiled.module));
+            }
+            Ok(())
+        }
+        Err(e) if format == Format::Json => {
+            let mut lines = String::new();
+            for d in &e.diagnostics {
+                let (file, line, col) = d
+                    .span()
+                    .and_then(|s| e.sources.line_col(s))
+                    .unwrap_or((name.clone(), 1, 1));
+                let (end_line, end_col) = d
+                    .span()
+                    .and_then(|s| e.sources.line_col(wrinkle_compiler::ir::Span { start: s.end, end: s.end }))
+                    .map_or((line, col), |(_, l, c)| (l, c));
+                let severity = match d.severity {
+                    wrinkle_compiler::diag::Severity::Error => "error",
+                    wrinkle_compiler::diag::Severity::Warning => "warning",
+                };
+                lines.push_str(&format!(
+                    "{{\"file\":\"{}\",\"line\":{line},\"column\":{col},\"end_line\":{end_line},\"end_column\":{end_col},\"severity\":\"{severity}\",\"message\":\"{}\"}}\n",
+                    json_escape(&file),
+                    json_escape(&d.message)
+                ));
+            }
+            print!("{lines}");
+            Err(Failure(String::new()))
+        }
+        Err(e) => Err(Failure(e.render())),
+    }
+}
+
+fn parse_point(text: &str) -> Result<(f32, f32), Failure> {
+    let bad = || Failure(format!("error: `--at {text}`: expected U,V such as 0.25,0.5"));
+    let (u, v) = text.split_once(',').ok_or_else(bad)?;
+    let u: f32 = u.trim().parse().map_err(|_| bad())?;
+    let v: f32 = v.trim().parse().map_err(|_| bad())?;
+    Ok((u, v))
+}
+
+fn param_values(compiled: &Compiled, assignments: &[String]) -> Result<ParamValues, Failure> {
+    let mut values = ParamValues::defaults(&compiled.module);
+    for a in assignments {
+        params::apply_assignment(&compiled.module, &mut values, a).map_err(|e| Failure(format!("error: {e}")))?;
+    }
+    Ok(values)
+}
+
+/// Shortest round-trip text of an f32, as JSON (non-finite as strings).
+fn json_number(x: f32) -> String {
+    if x.is_nan() {
+        "\"NaN\"".to_string()
+    } else if x == f32::INFINITY {
+        "\"inf\"".to_string()
+    } else if x == f32::NEG_INFINITY {
+        "\"-inf\"".to_string()
+    } else {
+        format!("{x}")
+    }
+}
+
+fn eval(file: &str, at: &[String], assignments: &[String], backend: Backend, json: bool) -> Result<(), Failure> {
+    let points: Vec<(f32, f32)> = at.iter().map(|p| parse_point(p)).collect::<Result<_, _>>()?;
+    let compiled = compile_file(file)?;
+    let values = param_values(&compiled, assignments)?;
+    let results: Vec<[f32; 3]> = match backend {
+        // The JIT back end joins here once it lands; until then both use the oracle.
+        Backend::Jit | Backend::Interp => {
+            let mut it = interp::Interpreter::new(&compiled.module.height_grad, &values)
+                .map_err(|e| Failure(format!("error: {e}")))?;
+            points
+                .iter()
+                .map(|&(u, v)| {
+                    let out = it
+                        .eval(&[interp::Value::Float(u), interp::Value::Float(v)])
+                        .map_err(|e| Failure(format!("error: {e}")))?;
+                    let c = out.components();
+                    Ok([
+                        c.first().copied().unwrap_or(f32::NAN),
+                        c.get(1).copied().unwrap_or(f32::NAN),
+                        c.get(2).copied().unwrap_or(f32::NAN),
+                    ])
+                })
+                .collect::<Result<_, Failure>>()?
+        }
+    };
+    let mut out = String::new();
+    for (&(u, v), r) in points.iter().zip(&results) {
+        if json {
+            out.push_str(&format!(
+                "{{\"u\":{},\"v\":{},\"height\":{},\"du\":{},\"dv\":{}}}\n",
+                json_number(u),
+                json_number(v),
+                json_number(r[0]),
+                json_number(r[1]),
+                json_number(r[2])
+            ));
+        } else {
+            out.push_str(&format!("{u} {v} {} {} {}\n", r[0], r[1], r[2]));
+        }
+    }
+    write_stdout(out.as_bytes())
+}
+
+fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(bytes)
+        .and_then(|()| stdout.flush())
+        .map_err(|e| Failure(format!("error: cannot write output: {e}")))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a
+/// rename, so a failed run never leaves a truncated output. `-` is stdout.
+#[allow(dead_code)]
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    if path == Path::new("-") {
+        return write_stdout(bytes);
+    }
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(Failure(format!(
+            "error: cannot write {}: the folder {} does not exist",
+            path.display(),
+            dir.display()
+        )));
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp: PathBuf = dir.join(format!(".{name}.wrinkle-{}.tmp", std::process::id()));
+    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Failure(format!("error: cannot write {}: {e}", path.display())));
+    }
+    Ok(())
+}
