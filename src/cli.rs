@@ -49,7 +49,12 @@ enum Command {
         /// The `.bump` file (`-` reads standard input).
         file: String,
         /// A point `U,V` (repeatable).
-        #[arg(long = "at", required = true, allow_hyphen_values = true, value_name = "U,V")]
+        #[arg(
+            long = "at",
+            required = true,
+            allow_hyphen_values = true,
+            value_name = "U,V"
+        )]
         at: Vec<String>,
         /// Set a param: `NAME=VALUE` (vectors as `x,y,z`).
         #[arg(long = "param", allow_hyphen_values = true, value_name = "NAME=VALUE")]
@@ -63,7 +68,7 @@ enum Command {
 }
 
 /// A user-facing failure: the message is printed as is, exit status 1.
-struct Failure(String);
+pub struct Failure(String);
 
 impl From<String> for Failure {
     fn from(s: String) -> Self {
@@ -122,7 +127,8 @@ fn read_source(file: &str) -> Result<(Vec<u8>, String), Failure> {
             meta.len()
         )));
     }
-    let bytes = std::fs::read(path).map_err(|e| Failure(format!("error: cannot read {file}: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| Failure(format!("error: cannot read {file}: {e}")))?;
     Ok((bytes, file.to_string()))
 }
 
@@ -152,20 +158,28 @@ fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> 
     match wrinkle_compiler::compile_bytes(&bytes, &name) {
         Ok(compiled) => {
             if emit == Some(Emit::Ir) {
-                print!("{}", wrinkle_compiler::ir::print::print_module(&compiled.module));
+                print!(
+                    "{}",
+                    wrinkle_compiler::ir::print::print_module(&compiled.module)
+                );
             }
             Ok(())
         }
         Err(e) if format == Format::Json => {
             let mut lines = String::new();
             for d in &e.diagnostics {
-                let (file, line, col) = d
-                    .span()
-                    .and_then(|s| e.sources.line_col(s))
-                    .unwrap_or((name.clone(), 1, 1));
+                let (file, line, col) =
+                    d.span()
+                        .and_then(|s| e.sources.line_col(s))
+                        .unwrap_or((name.clone(), 1, 1));
                 let (end_line, end_col) = d
                     .span()
-                    .and_then(|s| e.sources.line_col(wrinkle_compiler::ir::Span { start: s.end, end: s.end }))
+                    .and_then(|s| {
+                        e.sources.line_col(wrinkle_compiler::ir::Span {
+                            start: s.end,
+                            end: s.end,
+                        })
+                    })
                     .map_or((line, col), |(_, l, c)| (l, c));
                 let severity = match d.severity {
                     wrinkle_compiler::diag::Severity::Error => "error",
@@ -185,7 +199,11 @@ fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> 
 }
 
 fn parse_point(text: &str) -> Result<(f32, f32), Failure> {
-    let bad = || Failure(format!("error: `--at {text}`: expected U,V such as 0.25,0.5"));
+    let bad = || {
+        Failure(format!(
+            "error: `--at {text}`: expected U,V such as 0.25,0.5"
+        ))
+    };
     let (u, v) = text.split_once(',').ok_or_else(bad)?;
     let u: f32 = u.trim().parse().map_err(|_| bad())?;
     let v: f32 = v.trim().parse().map_err(|_| bad())?;
@@ -195,7 +213,8 @@ fn parse_point(text: &str) -> Result<(f32, f32), Failure> {
 fn param_values(compiled: &Compiled, assignments: &[String]) -> Result<ParamValues, Failure> {
     let mut values = ParamValues::defaults(&compiled.module);
     for a in assignments {
-        params::apply_assignment(&compiled.module, &mut values, a).map_err(|e| Failure(format!("error: {e}")))?;
+        params::apply_assignment(&compiled.module, &mut values, a)
+            .map_err(|e| Failure(format!("error: {e}")))?;
     }
     Ok(values)
 }
@@ -213,8 +232,17 @@ fn json_number(x: f32) -> String {
     }
 }
 
-fn eval(file: &str, at: &[String], assignments: &[String], backend: Backend, json: bool) -> Result<(), Failure> {
-    let points: Vec<(f32, f32)> = at.iter().map(|p| parse_point(p)).collect::<Result<_, _>>()?;
+fn eval(
+    file: &str,
+    at: &[String],
+    assignments: &[String],
+    backend: Backend,
+    json: bool,
+) -> Result<(), Failure> {
+    let points: Vec<(f32, f32)> = at
+        .iter()
+        .map(|p| parse_point(p))
+        .collect::<Result<_, _>>()?;
     let compiled = compile_file(file)?;
     let values = param_values(&compiled, assignments)?;
     let results: Vec<[f32; 3]> = match backend {
@@ -271,7 +299,10 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     if path == Path::new("-") {
         return write_stdout(bytes);
     }
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     if !dir.is_dir() {
         return Err(Failure(format!(
             "error: cannot write {}: the folder {} does not exist",
@@ -279,12 +310,18 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
             dir.display()
         )));
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp: PathBuf = dir.join(format!(".{name}.wrinkle-{}.tmp", std::process::id()));
     let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(Failure(format!("error: cannot write {}: {e}", path.display())));
+        return Err(Failure(format!(
+            "error: cannot write {}: {e}",
+            path.display()
+        )));
     }
     Ok(())
 }

@@ -146,7 +146,10 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
         .iter()
         .map(|f| files.add(f.name.clone(), f.text.clone()))
         .collect();
-    let config = term::Config::default();
+    let config = term::Config {
+        chars: term::Chars::ascii(),
+        ..term::Config::default()
+    };
     let mut out = String::new();
     for d in diagnostics {
         let mut diag = match d.severity {
@@ -205,12 +208,13 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 
 /// The closest candidate to `name`, if it is close enough to be a typo.
 pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let limit = (name.chars().count() / 3).max(1);
+    // One- and two-letter names have too many neighbours to guess from.
+    let limit = name.chars().count() / 3;
     candidates
         .into_iter()
         .filter(|c| *c != name)
         .map(|c| (edit_distance(name, c), c))
-        .filter(|(d, _)| *d <= limit)
+        .filter(|(d, _)| *d <= limit && *d > 0)
         .min_by_key(|(d, c)| (*d, c.len()))
         .map(|(_, c)| c)
 }

@@ -40,7 +40,11 @@ impl Builder {
             self.errors.push(
                 Diagnostic::error(
                     format!("nesting too deep: more than {MAX_NESTING} levels"),
-                    expr.span,
+                    // Point at where the excess nesting starts, not the whole subtree.
+                    Span {
+                        start: expr.span.start,
+                        end: expr.span.start + 1,
+                    },
                     "this is nested too deeply",
                 )
                 .with_help("split the expression into `let` bindings or helper functions")
@@ -285,13 +289,14 @@ pub fn parse(source: &str, base: u32) -> Result<File, Vec<Diagnostic>> {
         }
     };
     let eof = source.len();
+    let ends: Vec<(usize, usize)> = tokens.iter().map(|(l, _, r)| (*l, *r)).collect();
     let result = grammar::FileParser::new().parse(&mut builder, tokens);
     match result {
         Ok(file) if builder.errors.is_empty() => Ok(file),
         Ok(_) => Err(builder.errors),
         Err(err) => {
             let mut errors = builder.errors;
-            errors.push(syntax_error(err, eof, &builder_span(base)));
+            errors.push(syntax_error(err, eof, &ends, source, &builder_span(base)));
             Err(errors)
         }
     }
@@ -326,6 +331,8 @@ fn describe_expected(expected: &[String]) -> String {
 fn syntax_error(
     err: ParseError<usize, Tok<'_>, ()>,
     eof: usize,
+    tokens: &[(usize, usize)],
+    source: &str,
     span: &dyn Fn(usize, usize) -> Span,
 ) -> Diagnostic {
     match err {
@@ -333,6 +340,19 @@ fn syntax_error(
             token: (l, tok, r),
             expected,
         } => {
+            // A `;` missing at the end of a line: point after the previous token.
+            let prev_end = tokens.iter().rev().find(|(_, e)| *e <= l).map(|(_, e)| *e);
+            if expected.iter().any(|e| e == "\";\"")
+                && let Some(p) = prev_end
+                && source.get(p..l).is_some_and(|gap| gap.contains('\n'))
+            {
+                return Diagnostic::error(
+                    format!("expected `;`, found `{tok}`"),
+                    span(p, p),
+                    "add `;` here",
+                )
+                .with_secondary(span(l, r), "unexpected token");
+            }
             let mut d = Diagnostic::error(
                 format!("expected {}, found `{tok}`", describe_expected(&expected)),
                 span(l, r),

@@ -75,9 +75,18 @@ pub fn builtin_sigs(name: &str) -> Option<Vec<Sig>> {
         B::Clamp => componentwise(c, 3, true),
         B::Mix | B::Smoothstep | B::Fma => componentwise(c, 3, false),
         B::Step | B::Pow | B::Atan2 => componentwise(c, 2, false),
-        B::Dot => FLOATS.iter().map(|&t| fixed(c, &[t, t], Type::Float)).collect(),
-        B::Length => FLOATS.iter().map(|&t| fixed(c, &[t], Type::Float)).collect(),
-        B::Distance => FLOATS.iter().map(|&t| fixed(c, &[t, t], Type::Float)).collect(),
+        B::Dot => FLOATS
+            .iter()
+            .map(|&t| fixed(c, &[t, t], Type::Float))
+            .collect(),
+        B::Length => FLOATS
+            .iter()
+            .map(|&t| fixed(c, &[t], Type::Float))
+            .collect(),
+        B::Distance => FLOATS
+            .iter()
+            .map(|&t| fixed(c, &[t, t], Type::Float))
+            .collect(),
         B::Normalize => FLOATS.iter().map(|&t| fixed(c, &[t], t)).collect(),
         B::Cross => vec![fixed(c, &[Type::Vec3, Type::Vec3], Type::Vec3)],
         B::Hash | B::Hash2 | B::Hash3 => {

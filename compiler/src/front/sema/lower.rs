@@ -61,7 +61,9 @@ fn count_returns(stmts: &[TStmt]) -> usize {
         .map(|s| match s {
             TStmt::Return(_) => 1,
             TStmt::Block(b) => count_returns(b),
-            TStmt::If { then, otherwise, .. } => count_returns(then) + count_returns(otherwise),
+            TStmt::If {
+                then, otherwise, ..
+            } => count_returns(then) + count_returns(otherwise),
             TStmt::For { body, .. } => count_returns(body),
             _ => 0,
         })
@@ -69,7 +71,13 @@ fn count_returns(stmts: &[TStmt]) -> usize {
 }
 
 impl<'p> Lowerer<'p> {
-    pub fn new(program: &'p Program, name: &str, args: Vec<(String, Type)>, ret_ty: Type, span: Span) -> Self {
+    pub fn new(
+        program: &'p Program,
+        name: &str,
+        args: Vec<(String, Type)>,
+        ret_ty: Type,
+        span: Span,
+    ) -> Self {
         Lowerer {
             program,
             f: ir::Function {
@@ -96,13 +104,21 @@ impl<'p> Lowerer<'p> {
             span,
             "the limit was reached while inlining this",
         )
-        .with_help("call expensive functions fewer times, or use a `for` loop instead of repeated calls")
+        .with_help(
+            "call expensive functions fewer times, or use a `for` loop instead of repeated calls",
+        )
         .with_note("SPEC §8: program size after inlining is limited to 10^6 operations");
-        let chain: Vec<&str> = self.call_stack.iter().map(|(n, _)| n.as_str()).collect();
+        // The first frame is the entry point itself.
+        let calls = self.call_stack.get(1..).unwrap_or(&[]);
+        let chain: Vec<&str> = calls.iter().map(|(n, _)| n.as_str()).collect();
         if !chain.is_empty() {
-            d = d.with_note(format!("inlining chain: {} → {}", self.f.name, chain.join(" → ")));
+            d = d.with_note(format!(
+                "inlining chain: {} → {}",
+                self.f.name,
+                chain.join(" → ")
+            ));
         }
-        for (name, s) in self.call_stack.iter().take(1) {
+        for (name, s) in calls.iter().take(1) {
             d = d.with_secondary(*s, format!("`{name}` called here"));
         }
         Box::new(d)
@@ -163,7 +179,11 @@ impl<'p> Lowerer<'p> {
     }
 
     /// Lowers the body of an entry point (or a constant expression).
-    pub fn lower_entry(mut self, fn_id: Option<FnId>, value: Option<&TExpr>) -> LowerResult<ir::Function> {
+    pub fn lower_entry(
+        mut self,
+        fn_id: Option<FnId>,
+        value: Option<&TExpr>,
+    ) -> LowerResult<ir::Function> {
         let result = match (fn_id, value) {
             (Some(id), _) => {
                 let args: Vec<ExprId> = (0..self.f.args.len())
@@ -202,12 +222,18 @@ impl<'p> Lowerer<'p> {
     /// Inlines user function `id` applied to already-evaluated `args`.
     fn inline(&mut self, id: FnId, args: Vec<ExprId>, call_span: Span) -> LowerResult<ExprId> {
         let program = self.program;
-        let (Some(def), Some(body)) = (program.fns.get(id), program.bodies.get(id).and_then(Option::as_ref)) else {
-            return Err(Box::new(Diagnostic::error(
-                "internal error: call to a function without a checked body",
-                call_span,
-                "here",
-            ).with_note("this is a bug in Wrinkle; please report it")));
+        let (Some(def), Some(body)) = (
+            program.fns.get(id),
+            program.bodies.get(id).and_then(Option::as_ref),
+        ) else {
+            return Err(Box::new(
+                Diagnostic::error(
+                    "internal error: call to a function without a checked body",
+                    call_span,
+                    "here",
+                )
+                .with_note("this is a bug in Wrinkle; please report it"),
+            ));
         };
         self.call_stack.push((def.name.clone(), call_span));
         let returns = count_returns(&body.body);
@@ -231,7 +257,10 @@ impl<'p> Lowerer<'p> {
             frame.ret_local = Some(self.new_local(&format!("{}_result", def.name), body.ret, span));
             let done = self.new_local(&format!("{}_done", def.name), Type::Bool, span);
             let f = self.literal(Literal::Bool(false), span)?;
-            self.emit(Stmt::Store { local: done, value: f });
+            self.emit(Stmt::Store {
+                local: done,
+                value: f,
+            });
             frame.done_local = Some(done);
         }
         let flow = self.stmts(&body.body, &mut frame, &body.vars)?;
@@ -239,11 +268,14 @@ impl<'p> Lowerer<'p> {
             (Some(e), _) if frame.simple_tail => e,
             (_, Some(local)) => self.push(ExprKind::Load(local), body.ret, def.span)?,
             _ => {
-                return Err(Box::new(Diagnostic::error(
-                    format!("internal error: `{}` produced no value", frame.fn_name),
-                    def.span,
-                    "here",
-                ).with_note("this is a bug in Wrinkle; please report it")));
+                return Err(Box::new(
+                    Diagnostic::error(
+                        format!("internal error: `{}` produced no value", frame.fn_name),
+                        def.span,
+                        "here",
+                    )
+                    .with_note("this is a bug in Wrinkle; please report it"),
+                ));
             }
         };
         let _ = flow;
@@ -280,11 +312,27 @@ impl<'p> Lowerer<'p> {
                 let b = self.expr(b, frame)?;
                 self.push(ExprKind::Binary(*op, a, b), ty, span)
             }
+            TKind::Chain(first, steps) => {
+                let mut acc = self.expr(first, frame)?;
+                for (op, rhs) in steps {
+                    let r = self.expr(rhs, frame)?;
+                    acc = self.push(ExprKind::Binary(*op, acc, r), ty, rhs.span)?;
+                }
+                Ok(acc)
+            }
             TKind::Select(c, a, b) => {
                 let cond = self.expr(c, frame)?;
                 let accept = self.expr(a, frame)?;
                 let reject = self.expr(b, frame)?;
-                self.push(ExprKind::Select { cond, accept, reject }, ty, span)
+                self.push(
+                    ExprKind::Select {
+                        cond,
+                        accept,
+                        reject,
+                    },
+                    ty,
+                    span,
+                )
             }
             TKind::Splat(a) => {
                 let a = self.expr(a, frame)?;
@@ -296,7 +344,11 @@ impl<'p> Lowerer<'p> {
                     let id = self.expr(p, frame)?;
                     if p.ty.is_vector() {
                         for k in 0..p.ty.width() {
-                            scalars.push(self.push(ExprKind::Extract(id, k as u8), Type::Float, p.span)?);
+                            scalars.push(self.push(
+                                ExprKind::Extract(id, k as u8),
+                                Type::Float,
+                                p.span,
+                            )?);
                         }
                     } else {
                         scalars.push(id);
@@ -331,14 +383,23 @@ impl<'p> Lowerer<'p> {
                 self.inline(*id, args, span)
             }
             TKind::Error => Err(Box::new(
-                Diagnostic::error("internal error: lowering an erroneous expression", span, "here")
-                    .with_note("this is a bug in Wrinkle; please report it"),
+                Diagnostic::error(
+                    "internal error: lowering an erroneous expression",
+                    span,
+                    "here",
+                )
+                .with_note("this is a bug in Wrinkle; please report it"),
             )),
         }
     }
 
     /// Lowers `stmts` into a fresh block and returns it with its flow.
-    fn nested(&mut self, stmts: &[TStmt], frame: &mut Frame, vars: &[VarInfo]) -> LowerResult<(Vec<Stmt>, Flow)> {
+    fn nested(
+        &mut self,
+        stmts: &[TStmt],
+        frame: &mut Frame,
+        vars: &[VarInfo],
+    ) -> LowerResult<(Vec<Stmt>, Flow)> {
         self.blocks.push(Vec::new());
         let flow = self.stmts(stmts, frame, vars)?;
         let block = self.blocks.pop().unwrap_or_default();
@@ -346,7 +407,13 @@ impl<'p> Lowerer<'p> {
     }
 
     /// `if !done { rest }` — for statements that may follow a return.
-    fn guarded(&mut self, rest: &[TStmt], frame: &mut Frame, vars: &[VarInfo], span: Span) -> LowerResult<Flow> {
+    fn guarded(
+        &mut self,
+        rest: &[TStmt],
+        frame: &mut Frame,
+        vars: &[VarInfo],
+        span: Span,
+    ) -> LowerResult<Flow> {
         if rest.is_empty() {
             return Ok(Flow::Maybe);
         }
@@ -362,7 +429,11 @@ impl<'p> Lowerer<'p> {
             reject: Vec::new(),
             span,
         });
-        Ok(if flow == Flow::Returns { Flow::Returns } else { Flow::Maybe })
+        Ok(if flow == Flow::Returns {
+            Flow::Returns
+        } else {
+            Flow::Maybe
+        })
     }
 
     fn stmts(&mut self, stmts: &[TStmt], frame: &mut Frame, vars: &[VarInfo]) -> LowerResult<Flow> {
@@ -390,10 +461,18 @@ impl<'p> Lowerer<'p> {
                         *slot = Some(binding);
                     }
                 }
-                TStmt::Assign { var, component, value } => {
+                TStmt::Assign {
+                    var,
+                    component,
+                    value,
+                } => {
                     let v = self.expr(value, frame)?;
                     let Binding::Local(local) = self.binding(frame, *var, value.span)? else {
-                        return Err(Box::new(Diagnostic::error("internal error: assignment to an immutable binding", value.span, "here")));
+                        return Err(Box::new(Diagnostic::error(
+                            "internal error: assignment to an immutable binding",
+                            value.span,
+                            "here",
+                        )));
                     };
                     let stored = match component {
                         None => v,
@@ -405,13 +484,20 @@ impl<'p> Lowerer<'p> {
                                 if j == usize::from(*k) {
                                     parts.push(v);
                                 } else {
-                                    parts.push(self.push(ExprKind::Extract(old, j as u8), Type::Float, value.span)?);
+                                    parts.push(self.push(
+                                        ExprKind::Extract(old, j as u8),
+                                        Type::Float,
+                                        value.span,
+                                    )?);
                                 }
                             }
                             self.push(ExprKind::Compose(parts), ty, value.span)?
                         }
                     };
-                    self.emit(Stmt::Store { local, value: stored });
+                    self.emit(Stmt::Store {
+                        local,
+                        value: stored,
+                    });
                 }
                 TStmt::Block(b) => {
                     let flow = self.stmts(b, frame, vars)?;
@@ -421,16 +507,31 @@ impl<'p> Lowerer<'p> {
                         Flow::Maybe => return self.guarded(rest, frame, vars, self.f.span),
                     }
                 }
-                TStmt::If { cond, then, otherwise, span } => {
+                TStmt::If {
+                    cond,
+                    then,
+                    otherwise,
+                    span,
+                } => {
                     let c = self.expr(cond, frame)?;
                     let (mut accept, fa) = self.nested(then, frame, vars)?;
                     let (mut reject, fb) = self.nested(otherwise, frame, vars)?;
                     match (fa, fb) {
                         (Flow::Falls, Flow::Falls) => {
-                            self.emit(Stmt::If { cond: c, accept, reject, span: *span });
+                            self.emit(Stmt::If {
+                                cond: c,
+                                accept,
+                                reject,
+                                span: *span,
+                            });
                         }
                         (Flow::Returns, Flow::Returns) => {
-                            self.emit(Stmt::If { cond: c, accept, reject, span: *span });
+                            self.emit(Stmt::If {
+                                cond: c,
+                                accept,
+                                reject,
+                                span: *span,
+                            });
                             return Ok(Flow::Returns);
                         }
                         (Flow::Returns, Flow::Falls) | (Flow::Falls, Flow::Returns) => {
@@ -441,16 +542,36 @@ impl<'p> Lowerer<'p> {
                             } else {
                                 reject.append(&mut tail);
                             }
-                            self.emit(Stmt::If { cond: c, accept, reject, span: *span });
-                            return Ok(if ft == Flow::Returns { Flow::Returns } else { Flow::Maybe });
+                            self.emit(Stmt::If {
+                                cond: c,
+                                accept,
+                                reject,
+                                span: *span,
+                            });
+                            return Ok(if ft == Flow::Returns {
+                                Flow::Returns
+                            } else {
+                                Flow::Maybe
+                            });
                         }
                         _ => {
-                            self.emit(Stmt::If { cond: c, accept, reject, span: *span });
+                            self.emit(Stmt::If {
+                                cond: c,
+                                accept,
+                                reject,
+                                span: *span,
+                            });
                             return self.guarded(rest, frame, vars, *span);
                         }
                     }
                 }
-                TStmt::For { var, start, end, body, span } => {
+                TStmt::For {
+                    var,
+                    start,
+                    end,
+                    body,
+                    span,
+                } => {
                     let s = self.expr(start, frame)?;
                     let e = self.expr(end, frame)?;
                     let name = vars.get(*var).map_or("i", |v| v.name.as_str());
@@ -468,7 +589,13 @@ impl<'p> Lowerer<'p> {
                         self.stmts(body, frame, vars)?;
                     }
                     let body_block = self.blocks.pop().unwrap_or_default();
-                    self.emit(Stmt::Loop { counter, start: s, end: e, body: body_block, span: *span });
+                    self.emit(Stmt::Loop {
+                        counter,
+                        start: s,
+                        end: e,
+                        body: body_block,
+                        span: *span,
+                    });
                     if has_return {
                         return self.guarded(rest, frame, vars, *span);
                     }
@@ -483,7 +610,10 @@ impl<'p> Lowerer<'p> {
                         }
                         if let Some(done) = frame.done_local {
                             let t = self.literal(Literal::Bool(true), value.span)?;
-                            self.emit(Stmt::Store { local: done, value: t });
+                            self.emit(Stmt::Store {
+                                local: done,
+                                value: t,
+                            });
                         }
                     }
                     let _ = frame.ret_ty;
@@ -512,7 +642,13 @@ pub fn estimate_cost(f: &ir::Function) -> (f64, Option<Span>) {
                 Stmt::If { accept, reject, .. } => {
                     total += mult + walk(f, accept, mult, worst) + walk(f, reject, mult, worst);
                 }
-                Stmt::Loop { start, end, body, span, .. } => {
+                Stmt::Loop {
+                    start,
+                    end,
+                    body,
+                    span,
+                    ..
+                } => {
                     let trips = match (literal_int(f, *start), literal_int(f, *end)) {
                         (Some(a), Some(b)) => (b - a).clamp(0, ir::MAX_LOOP_ITERATIONS),
                         _ => ir::MAX_LOOP_ITERATIONS,

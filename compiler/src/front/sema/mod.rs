@@ -46,6 +46,8 @@ pub struct Globals {
     pub fns_by_name: HashMap<String, Vec<FnId>>,
     pub consts: HashMap<String, ConstEntry>,
     pub params: Vec<ir::Param>,
+    /// Every declared param name, known before the params themselves are checked.
+    pub param_names: Vec<String>,
 }
 
 /// The checked program: the overload table and every function's typed body.
@@ -68,7 +70,11 @@ pub struct Analysed {
 }
 
 fn type_list(types: &[Type]) -> String {
-    types.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
+    types
+        .iter()
+        .map(|t| t.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Names of consts an expression mentions (for the dependency order).
@@ -95,7 +101,10 @@ fn mentioned_names(e: &ast::Expr, out: &mut Vec<String>) {
 
 /// Evaluates a checked constant expression with the reference interpreter,
 /// so folding has exactly the run-time semantics.
-fn evaluate_constant(program: &Program, value: &tast::TExpr) -> Result<ConstValue, Box<Diagnostic>> {
+fn evaluate_constant(
+    program: &Program,
+    value: &tast::TExpr,
+) -> Result<ConstValue, Box<Diagnostic>> {
     let lowerer = lower::Lowerer::new(program, "const", Vec::new(), value.ty, value.span);
     let f = lowerer.lower_entry(None, Some(value))?;
     let params = ir::ParamValues { values: Vec::new() };
@@ -120,7 +129,10 @@ struct ConstItem<'a> {
 /// Folds every const in dependency order (no recursion over the chain, so a
 /// long chain of consts cannot overflow the stack).
 fn fold_consts(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec<Diagnostic>) {
-    let empty = Program { fns: Vec::new(), bodies: Vec::new() };
+    let empty = Program {
+        fns: Vec::new(),
+        bodies: Vec::new(),
+    };
     let mut items: Vec<ConstItem<'_>> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     // User consts shadow prelude consts of the same name: take them first.
@@ -144,7 +156,10 @@ fn fold_consts(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec<
                         continue;
                     }
                     index.insert(c.name.name.clone(), items.len());
-                    items.push(ConstItem { decl: c, is_prelude: pf.is_prelude });
+                    items.push(ConstItem {
+                        decl: c,
+                        is_prelude: pf.is_prelude,
+                    });
                 }
             }
         }
@@ -170,7 +185,9 @@ fn fold_consts(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec<
             }
         }
     }
-    let mut ready: Vec<usize> = (0..items.len()).filter(|&i| remaining.get(i) == Some(&0)).collect();
+    let mut ready: Vec<usize> = (0..items.len())
+        .filter(|&i| remaining.get(i) == Some(&0))
+        .collect();
     let mut done = vec![false; items.len()];
     while let Some(i) = ready.pop() {
         let Some(item) = items.get(i) else { continue };
@@ -179,7 +196,11 @@ fn fold_consts(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec<
         }
         let mut checker = Checker::new(globals, item.decl.ty.ty, Context::Constant);
         let c = checker.expr(&item.decl.value);
-        let value = checker.expect(c, item.decl.ty.ty, &format!("const `{}`", item.decl.name.name));
+        let value = checker.expect(
+            c,
+            item.decl.ty.ty,
+            &format!("const `{}`", item.decl.name.name),
+        );
         let failed = !checker.diags.is_empty() || value.is_error();
         diags.append(&mut checker.diags);
         let entry = if failed {
@@ -213,7 +234,9 @@ fn fold_consts(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec<
                 )
                 .with_help("a const may use only consts defined without reference back to it"),
             );
-            globals.consts.insert(item.decl.name.name.clone(), ConstEntry::Failed);
+            globals
+                .consts
+                .insert(item.decl.name.name.clone(), ConstEntry::Failed);
         }
     }
 }
@@ -227,19 +250,30 @@ fn const_scalar(v: &ConstValue) -> Option<f64> {
 }
 
 fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec<Diagnostic>) {
-    let empty = Program { fns: Vec::new(), bodies: Vec::new() };
+    let empty = Program {
+        fns: Vec::new(),
+        bodies: Vec::new(),
+    };
     let mut params: Vec<ir::Param> = Vec::new();
     for pf in files {
         for item in &pf.file.items {
             let Item::Param(p) = item else { continue };
             if pf.is_prelude {
-                diags.push(Diagnostic::error("the prelude cannot declare params", p.span, "here"));
+                diags.push(Diagnostic::error(
+                    "the prelude cannot declare params",
+                    p.span,
+                    "here",
+                ));
                 continue;
             }
             if let Some(prev) = params.iter().find(|q| q.name == p.name.name) {
                 diags.push(
-                    Diagnostic::error(format!("param `{}` is declared twice", p.name.name), p.name.span, "declared again here")
-                        .with_secondary(prev.span, "first declared here"),
+                    Diagnostic::error(
+                        format!("param `{}` is declared twice", p.name.name),
+                        p.name.span,
+                        "declared again here",
+                    )
+                    .with_secondary(prev.span, "first declared here"),
                 );
                 continue;
             }
@@ -259,7 +293,11 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                 );
                 continue;
             }
-            let eval = |e: &ast::Expr, want: Type, what: &str, diags: &mut Vec<Diagnostic>| -> Option<ConstValue> {
+            let eval = |e: &ast::Expr,
+                        want: Type,
+                        what: &str,
+                        diags: &mut Vec<Diagnostic>|
+             -> Option<ConstValue> {
                 let mut checker = Checker::new(globals, want, Context::Constant);
                 let c = checker.expr(e);
                 let value = checker.expect(c, want, what);
@@ -276,15 +314,26 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                     }
                 }
             };
-            let Some(default) = eval(&p.default, ty, &format!("the default of `{}`", p.name.name), diags) else {
+            let Some(default) = eval(
+                &p.default,
+                ty,
+                &format!("the default of `{}`", p.name.name),
+                diags,
+            ) else {
                 continue;
             };
-            let scalar = if ty == Type::Int { Type::Int } else { Type::Float };
+            let scalar = if ty == Type::Int {
+                Type::Int
+            } else {
+                Type::Float
+            };
             let mut range = None;
             if let Some((lo, hi)) = &p.range {
                 let lo_v = eval(lo, scalar, "a range bound", diags).and_then(|v| const_scalar(&v));
                 let hi_v = eval(hi, scalar, "a range bound", diags).and_then(|v| const_scalar(&v));
-                let (Some(l), Some(h)) = (lo_v, hi_v) else { continue };
+                let (Some(l), Some(h)) = (lo_v, hi_v) else {
+                    continue;
+                };
                 if l > h {
                     diags.push(Diagnostic::error(
                         format!("empty range {l}..{h} for param `{}`", p.name.name),
@@ -301,7 +350,10 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                 if comps.iter().any(|x| *x < l || *x > h) {
                     diags.push(
                         Diagnostic::error(
-                            format!("the default of `{}` is outside its range {l}..{h}", p.name.name),
+                            format!(
+                                "the default of `{}` is outside its range {l}..{h}",
+                                p.name.name
+                            ),
                             p.default.span,
                             "not in the range",
                         )
@@ -338,18 +390,28 @@ fn collect_fns<'a>(
                 let existing = globals
                     .fns_by_name
                     .get(&f.name.name)
-                    .and_then(|ids| ids.iter().find(|&&id| globals.fns.get(id).is_some_and(|d| d.params == params)))
+                    .and_then(|ids| {
+                        ids.iter()
+                            .find(|&&id| globals.fns.get(id).is_some_and(|d| d.params == params))
+                    })
                     .copied();
                 if let Some(prev) = existing {
                     let prev_def = globals.fns.get(prev);
                     if prev_def.is_some_and(|d| d.from_prelude == pf.is_prelude) {
                         diags.push(
                             Diagnostic::error(
-                                format!("function `{}({})` is defined twice", f.name.name, type_list(&params)),
+                                format!(
+                                    "function `{}({})` is defined twice",
+                                    f.name.name,
+                                    type_list(&params)
+                                ),
                                 f.name.span,
                                 "defined again here",
                             )
-                            .with_secondary(prev_def.map_or(f.span, |d| d.span), "first defined here")
+                            .with_secondary(
+                                prev_def.map_or(f.span, |d| d.span),
+                                "first defined here",
+                            )
                             .with_help("overloads must differ in their parameter types"),
                         );
                     }
@@ -363,7 +425,11 @@ fn collect_fns<'a>(
                     span: f.name.span,
                     from_prelude: pf.is_prelude,
                 });
-                globals.fns_by_name.entry(f.name.name.clone()).or_default().push(id);
+                globals
+                    .fns_by_name
+                    .entry(f.name.name.clone())
+                    .or_default()
+                    .push(id);
                 decls.push(f);
             }
         }
@@ -371,7 +437,11 @@ fn collect_fns<'a>(
     decls
 }
 
-fn check_body(globals: &Globals, decl: &ast::FnDecl, diags: &mut Vec<Diagnostic>) -> (Option<TFn>, Vec<(FnId, Span)>) {
+fn check_body(
+    globals: &Globals,
+    decl: &ast::FnDecl,
+    diags: &mut Vec<Diagnostic>,
+) -> (Option<TFn>, Vec<(FnId, Span)>) {
     let mut checker = Checker::new(globals, decl.ret.ty, Context::Function);
     let mut params = Vec::new();
     for (name, ty) in &decl.params {
@@ -379,15 +449,23 @@ fn check_body(globals: &Globals, decl: &ast::FnDecl, diags: &mut Vec<Diagnostic>
     }
     let body = checker.block(&decl.body);
     if !typeck::definitely_returns(&body) {
-        let end = Span { start: decl.body.span.end.saturating_sub(1), end: decl.body.span.end };
+        let end = Span {
+            start: decl.body.span.end.saturating_sub(1),
+            end: decl.body.span.end,
+        };
         checker.diags.push(
             Diagnostic::error(
-                format!("`{}` may reach its end without returning a `{}`", decl.name.name, decl.ret.ty),
+                format!(
+                    "`{}` may reach its end without returning a `{}`",
+                    decl.name.name, decl.ret.ty
+                ),
                 end,
                 "control can reach here",
             )
             .with_secondary(decl.name.span, "in this function")
-            .with_help("end every path with `return ...;` (a `for` loop never counts as returning)"),
+            .with_help(
+                "end every path with `return ...;` (a `for` loop never counts as returning)",
+            ),
         );
     }
     let ok = checker.diags.is_empty();
@@ -403,7 +481,11 @@ fn check_body(globals: &Globals, decl: &ast::FnDecl, diags: &mut Vec<Diagnostic>
 }
 
 /// Finds call cycles with an iterative depth-first search; reports each once.
-fn check_recursion(globals: &Globals, calls: &[Vec<(FnId, Span)>], diags: &mut Vec<Diagnostic>) -> bool {
+fn check_recursion(
+    globals: &Globals,
+    calls: &[Vec<(FnId, Span)>],
+    diags: &mut Vec<Diagnostic>,
+) -> bool {
     let n = calls.len();
     // 0 = unvisited, 1 = on the stack, 2 = finished.
     let mut state = vec![0u8; n];
@@ -442,16 +524,33 @@ fn check_recursion(globals: &Globals, calls: &[Vec<(FnId, Span)>], diags: &mut V
                             .iter()
                             .filter_map(|(f, _)| globals.fns.get(*f).map(|d| d.name.clone()))
                             .collect();
-                        names.push(globals.fns.get(callee).map_or_else(String::new, |d| d.name.clone()));
+                        names.push(
+                            globals
+                                .fns
+                                .get(callee)
+                                .map_or_else(String::new, |d| d.name.clone()),
+                        );
                         let msg = if names.len() == 2 {
-                            format!("function `{}` calls itself", names.first().cloned().unwrap_or_default())
+                            format!(
+                                "function `{}` calls itself",
+                                names.first().cloned().unwrap_or_default()
+                            )
                         } else {
-                            format!("recursive functions: {}", names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(" → "))
+                            format!(
+                                "recursive functions: {}",
+                                names
+                                    .iter()
+                                    .map(|n| format!("`{n}`"))
+                                    .collect::<Vec<_>>()
+                                    .join(" → ")
+                            )
                         };
                         diags.push(
                             Diagnostic::error(msg, span, "this call closes the cycle")
                                 .with_note(format!("cycle: {}", names.join(" → ")))
-                                .with_help("recursion is not allowed; rewrite it with a `for` loop"),
+                                .with_help(
+                                    "recursion is not allowed; rewrite it with a `for` loop",
+                                ),
                         );
                     }
                     _ => {}
@@ -466,9 +565,18 @@ fn check_recursion(globals: &Globals, calls: &[Vec<(FnId, Span)>], diags: &mut V
 pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Vec<Diagnostic>> {
     let mut diags = Vec::new();
     let mut globals = Globals::default();
+    let decls = collect_fns(files, &mut globals, &mut diags);
+    globals.param_names = files
+        .iter()
+        .filter(|f| !f.is_prelude)
+        .flat_map(|f| f.file.items.iter())
+        .filter_map(|i| match i {
+            Item::Param(p) => Some(p.name.name.clone()),
+            _ => None,
+        })
+        .collect();
     fold_consts(files, &mut globals, &mut diags);
     check_params(files, &mut globals, &mut diags);
-    let decls = collect_fns(files, &mut globals, &mut diags);
     let mut bodies = Vec::with_capacity(decls.len());
     let mut calls = Vec::with_capacity(decls.len());
     for decl in &decls {
@@ -480,9 +588,15 @@ pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Ve
 
     let entry = |name: &str, ret: Type| -> Result<Option<FnId>, Diagnostic> {
         let ids = globals.fns_by_name.get(name).cloned().unwrap_or_default();
-        let user: Vec<FnId> = ids.into_iter().filter(|&id| globals.fns.get(id).is_some_and(|d| !d.from_prelude)).collect();
+        let user: Vec<FnId> = ids
+            .into_iter()
+            .filter(|&id| globals.fns.get(id).is_some_and(|d| !d.from_prelude))
+            .collect();
         let exact = user.iter().copied().find(|&id| {
-            globals.fns.get(id).is_some_and(|d| d.params == [Type::Float, Type::Float])
+            globals
+                .fns
+                .get(id)
+                .is_some_and(|d| d.params == [Type::Float, Type::Float])
         });
         match (exact, user.first()) {
             (Some(id), _) => {
@@ -504,7 +618,9 @@ pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Ve
                     span,
                     "wrong parameters",
                 )
-                .with_help(format!("declare it as `fn {name}(u: float, v: float) -> {ret}`")))
+                .with_help(format!(
+                    "declare it as `fn {name}(u: float, v: float) -> {ret}`"
+                )))
             }
             (None, None) => Ok(None),
         }
@@ -513,8 +629,12 @@ pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Ve
         Ok(Some(id)) => Some(id),
         Ok(None) => {
             diags.push(
-                Diagnostic::error("no `height` function", Span { start: 0, end: 0 }, "the file must define the height field")
-                    .with_help("add `fn height(u: float, v: float) -> float { ... }`"),
+                Diagnostic::error(
+                    "no `height` function",
+                    Span { start: 0, end: 0 },
+                    "the file must define the height field",
+                )
+                .with_help("add `fn height(u: float, v: float) -> float { ... }`"),
             );
             None
         }
@@ -533,9 +653,17 @@ pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Ve
     if !diags.is_empty() {
         return Err(diags);
     }
-    let Some(height) = height else { return Err(diags) };
-    let program = Program { fns: globals.fns.clone(), bodies };
-    let args = vec![("u".to_string(), Type::Float), ("v".to_string(), Type::Float)];
+    let Some(height) = height else {
+        return Err(diags);
+    };
+    let program = Program {
+        fns: globals.fns.clone(),
+        bodies,
+    };
+    let args = vec![
+        ("u".to_string(), Type::Float),
+        ("v".to_string(), Type::Float),
+    ];
     let lower_one = |id: FnId, name: &str, ret: Type| -> Result<ir::Function, Vec<Diagnostic>> {
         let span = program.fns.get(id).map_or(user_span, |d| d.span);
         let lowerer = lower::Lowerer::new(&program, name, args.clone(), ret, span);

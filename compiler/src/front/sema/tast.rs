@@ -27,6 +27,10 @@ pub enum TKind {
     Const(ConstValue),
     Unary(UnaryOp, Box<TExpr>),
     Binary(BinaryOp, Box<TExpr>, Box<TExpr>),
+    /// A left-associative run of binary operations whose operands and results
+    /// all have this expression's type: `first op1 e1 op2 e2 …`. Kept flat so
+    /// a 50,000-term sum does not become a 50,000-deep tree.
+    Chain(Box<TExpr>, Vec<(BinaryOp, TExpr)>),
     Select(Box<TExpr>, Box<TExpr>, Box<TExpr>),
     /// A float splatted to this expression's vector type.
     Splat(Box<TExpr>),

@@ -192,36 +192,44 @@ impl<'g> Checker<'g> {
 
     /// The expression as type `want`, applying the int-literal rule (and,
     /// with `splat`, a float standing for a vector). `None` when impossible.
-    fn convert(&self, c: &Checked, want: Type, splat: bool) -> Option<TExpr> {
+    /// Takes the expression by value (cloning would make long operator runs
+    /// quadratic) and gives it back unchanged when it cannot convert.
+    fn convert(&self, c: Checked, want: Type, splat: bool) -> Result<TExpr, Checked> {
         let span = c.e.span;
         if c.e.ty == want || c.is_error() {
-            return Some(c.e.clone());
+            return Ok(c.e);
         }
-        let as_float = match (c.int_const, c.e.ty) {
-            (Some(v), _) => Some(float_lit(v, span)),
-            (None, Type::Float) => Some(c.e.clone()),
-            _ => None,
+        let to_float = want == Type::Float && c.int_const.is_some();
+        let to_vector =
+            splat && want.is_vector() && (c.int_const.is_some() || c.e.ty == Type::Float);
+        if !to_float && !to_vector {
+            return Err(c);
+        }
+        let as_float = match c.int_const {
+            Some(v) => float_lit(v, span),
+            None => c.e,
         };
-        if want == Type::Float {
-            return as_float.filter(|_| c.int_const.is_some());
+        if to_float {
+            return Ok(as_float);
         }
-        if splat && want.is_vector() {
-            return as_float.map(|f| TExpr {
-                kind: TKind::Splat(Box::new(f)),
-                ty: want,
-                span,
-            });
-        }
-        None
+        Ok(TExpr {
+            kind: TKind::Splat(Box::new(as_float)),
+            ty: want,
+            span,
+        })
     }
 
     /// Converts for an assignment, `let x: T`, a return: reports a mismatch.
     pub fn expect(&mut self, c: Checked, want: Type, what: &str) -> TExpr {
-        if let Some(e) = self.convert(&c, want, false) {
-            return e;
-        }
+        let c = match self.convert(c, want, false) {
+            Ok(e) => return e,
+            Err(c) => c,
+        };
         let mut d = Diagnostic::error(
-            format!("mismatched types: {what} expects `{want}`, found `{}`", c.e.ty),
+            format!(
+                "mismatched types: {what} expects `{want}`, found `{}`",
+                c.e.ty
+            ),
             c.e.span,
             format!("this is `{}`", c.e.ty),
         );
@@ -262,6 +270,7 @@ impl<'g> Checker<'g> {
                 for (op, op_span, rhs) in rest {
                     let r = self.expr(rhs);
                     acc = self.binary(*op, *op_span, acc, r);
+                    acc.e = flatten(acc.e);
                 }
                 acc
             }
@@ -272,9 +281,10 @@ impl<'g> Checker<'g> {
     }
 
     fn int_literal(&mut self, text: &str, span: Span, negated: bool) -> Checked {
-        let value = text.parse::<i64>().ok().filter(|v| {
-            *v <= i64::from(i32::MAX) || (negated && *v == i64::from(i32::MAX) + 1)
-        });
+        let value = text
+            .parse::<i64>()
+            .ok()
+            .filter(|v| *v <= i64::from(i32::MAX) || (negated && *v == i64::from(i32::MAX) + 1));
         match value {
             Some(v) => {
                 let v = if negated { -v } else { v };
@@ -320,6 +330,17 @@ impl<'g> Checker<'g> {
                 ConstEntry::Failed => Checked::error(span),
             };
         }
+        if self.ctx == Context::Constant && self.g.param_names.contains(&id.name) {
+            self.err(
+                Diagnostic::error(
+                    format!("`{}` is a param, not a constant", id.name),
+                    span,
+                    "params are not known at compile time",
+                )
+                .with_help("param defaults, ranges and consts may use only literals and consts"),
+            );
+            return Checked::error(span);
+        }
         if let Some(index) = self.g.params.iter().position(|p| p.name == id.name) {
             if self.ctx == Context::Constant {
                 self.err(
@@ -328,7 +349,9 @@ impl<'g> Checker<'g> {
                         span,
                         "params are not known at compile time",
                     )
-                    .with_help("param defaults, ranges and consts may use only literals and consts"),
+                    .with_help(
+                        "param defaults, ranges and consts may use only literals and consts",
+                    ),
                 );
                 return Checked::error(span);
             }
@@ -382,11 +405,14 @@ impl<'g> Checker<'g> {
                 span,
             }),
             UnOp::Neg => {
-                self.err(Diagnostic::error(
-                    "cannot negate a `bool`",
-                    span,
-                    "`-` takes int, float or vectors",
-                ).with_help("use `!` for logical not"));
+                self.err(
+                    Diagnostic::error(
+                        "cannot negate a `bool`",
+                        span,
+                        "`-` takes int, float or vectors",
+                    )
+                    .with_help("use `!` for logical not"),
+                );
                 Checked::error(span)
             }
             UnOp::Not => {
@@ -400,25 +426,27 @@ impl<'g> Checker<'g> {
         }
     }
 
-    fn mismatch(&mut self, op: BinOp, op_span: Span, l: &Checked, r: &Checked, why: &str) -> Checked {
+    fn mismatch(
+        &mut self,
+        op: BinOp,
+        op_span: Span,
+        l: (Type, Span),
+        r: (Type, Span),
+        why: &str,
+    ) -> Checked {
         let mut d = Diagnostic::error(
-            format!(
-                "cannot apply `{}` to `{}` and `{}`",
-                op.symbol(),
-                l.e.ty,
-                r.e.ty
-            ),
+            format!("cannot apply `{}` to `{}` and `{}`", op.symbol(), l.0, r.0),
             op_span,
             why.to_string(),
         )
-        .with_secondary(l.e.span, format!("`{}`", l.e.ty))
-        .with_secondary(r.e.span, format!("`{}`", r.e.ty));
+        .with_secondary(l.1, format!("`{}`", l.0))
+        .with_secondary(r.1, format!("`{}`", r.0));
         let int_float = |a: Type, b: Type| a == Type::Int && (b.is_floatlike());
-        if int_float(l.e.ty, r.e.ty) || int_float(r.e.ty, l.e.ty) {
+        if int_float(l.0, r.0) || int_float(r.0, l.0) {
             d = d.with_help("an int variable needs `float(...)` to mix with floats");
         }
         self.err(d);
-        Checked::error(l.e.span.to(r.e.span))
+        Checked::error(l.1.to(r.1))
     }
 
     pub fn binary(&mut self, op: BinOp, op_span: Span, l: Checked, r: Checked) -> Checked {
@@ -427,6 +455,7 @@ impl<'g> Checker<'g> {
             return Checked::error(span);
         }
         let (lt, rt) = (l.e.ty, r.e.ty);
+        let (li, ri) = ((lt, l.e.span), (rt, r.e.span));
         let ir_op = binary_op(op);
         let make = |a: TExpr, b: TExpr, ty: Type| TExpr {
             kind: TKind::Binary(ir_op, Box::new(a), Box::new(b)),
@@ -438,27 +467,31 @@ impl<'g> Checker<'g> {
                 if lt == Type::Bool && rt == Type::Bool {
                     Checked::plain(make(l.e, r.e, Type::Bool))
                 } else {
-                    self.mismatch(op, op_span, &l, &r, "takes two bools")
+                    self.mismatch(op, op_span, li, ri, "takes two bools")
                 }
             }
             BinOp::Eq | BinOp::Ne | BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
                 let equality = matches!(op, BinOp::Eq | BinOp::Ne);
                 if lt.is_vector() || rt.is_vector() {
-                    return self.mismatch(op, op_span, &l, &r, "comparisons take scalars");
+                    return self.mismatch(op, op_span, li, ri, "comparisons take scalars");
                 }
                 if lt == rt && (lt != Type::Bool || equality) {
                     return Checked::plain(make(l.e, r.e, Type::Bool));
                 }
-                match (self.convert(&l, Type::Float, false), self.convert(&r, Type::Float, false)) {
-                    (Some(a), Some(b)) if lt != Type::Bool && rt != Type::Bool => {
-                        Checked::plain(make(a, b, Type::Bool))
-                    }
-                    _ => self.mismatch(op, op_span, &l, &r, "operands of different types"),
+                if lt == Type::Bool || rt == Type::Bool {
+                    return self.mismatch(op, op_span, li, ri, "operands of different types");
+                }
+                match (
+                    self.convert(l, Type::Float, false),
+                    self.convert(r, Type::Float, false),
+                ) {
+                    (Ok(a), Ok(b)) => Checked::plain(make(a, b, Type::Bool)),
+                    _ => self.mismatch(op, op_span, li, ri, "operands of different types"),
                 }
             }
             BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Mod => {
                 if lt == Type::Bool || rt == Type::Bool {
-                    return self.mismatch(op, op_span, &l, &r, "arithmetic on a bool");
+                    return self.mismatch(op, op_span, li, ri, "arithmetic on a bool");
                 }
                 if lt == Type::Int && rt == Type::Int {
                     let int_const = match (l.int_const, r.int_const) {
@@ -471,12 +504,19 @@ impl<'g> Checker<'g> {
                     };
                 }
                 // Float arithmetic: the wider operand decides the type.
-                let ty = if lt.is_vector() { lt } else if rt.is_vector() { rt } else { Type::Float };
-                match (self.convert(&l, ty, true), self.convert(&r, ty, true)) {
-                    (Some(a), Some(b)) if !(lt.is_vector() && rt.is_vector() && lt != rt) => {
-                        Checked::plain(make(a, b, ty))
-                    }
-                    _ => self.mismatch(op, op_span, &l, &r, "operands of different types"),
+                let ty = if lt.is_vector() {
+                    lt
+                } else if rt.is_vector() {
+                    rt
+                } else {
+                    Type::Float
+                };
+                if lt.is_vector() && rt.is_vector() && lt != rt {
+                    return self.mismatch(op, op_span, li, ri, "operands of different types");
+                }
+                match (self.convert(l, ty, true), self.convert(r, ty, true)) {
+                    (Ok(a), Ok(b)) => Checked::plain(make(a, b, ty)),
+                    _ => self.mismatch(op, op_span, li, ri, "operands of different types"),
                 }
             }
         }
@@ -493,9 +533,9 @@ impl<'g> Checker<'g> {
         let (at, bt) = (a.e.ty, b.e.ty);
         let ty = if at == bt {
             at
-        } else if at.is_floatlike() && b.int_const.is_some() {
+        } else if at == Type::Float && b.int_const.is_some() {
             at
-        } else if bt.is_floatlike() && a.int_const.is_some() {
+        } else if bt == Type::Float && a.int_const.is_some() {
             bt
         } else {
             self.err(
@@ -509,11 +549,9 @@ impl<'g> Checker<'g> {
             );
             return Checked::error(span);
         };
-        let int_const = match (at == Type::Int && bt == Type::Int, a.int_const, b.int_const) {
-            (true, Some(_), Some(_)) => None,
-            _ => None,
-        };
-        let (Some(ae), Some(be)) = (self.convert(&a, ty, false), self.convert(&b, ty, false)) else {
+        // A `?:` is never a constant of int literals (its condition is a bool).
+        let int_const = None;
+        let (Ok(ae), Ok(be)) = (self.convert(a, ty, false), self.convert(b, ty, false)) else {
             return Checked::error(span);
         };
         Checked {
@@ -552,58 +590,48 @@ impl<'g> Checker<'g> {
     /// Validates a swizzle on a value of type `base`, reporting problems.
     fn swizzle_indices(&mut self, field: &ast::Ident, base: Type) -> Option<Vec<u8>> {
         if !base.is_vector() {
-            self.err(
-                Diagnostic::error(
-                    format!("`{base}` has no components to swizzle"),
-                    field.span,
-                    format!("`.{}` needs a vector", field.name),
-                ),
-            );
+            self.err(Diagnostic::error(
+                format!("`{base}` has no components to swizzle"),
+                field.span,
+                format!("`.{}` needs a vector", field.name),
+            ));
             return None;
         }
         let mut indices = Vec::new();
         let mut set = None;
         for c in field.name.chars() {
             let Some((index, s)) = swizzle_index(c) else {
-                self.err(
-                    Diagnostic::error(
-                        format!("unknown swizzle component `{c}` in `.{}`", field.name),
-                        field.span,
-                        "components are x y z w or r g b a",
-                    ),
-                );
+                self.err(Diagnostic::error(
+                    format!("unknown swizzle component `{c}` in `.{}`", field.name),
+                    field.span,
+                    "components are x y z w or r g b a",
+                ));
                 return None;
             };
             if *set.get_or_insert(s) != s {
-                self.err(
-                    Diagnostic::error(
-                        format!("swizzle `.{}` mixes `xyzw` and `rgba`", field.name),
-                        field.span,
-                        "use one set of letters per swizzle",
-                    ),
-                );
+                self.err(Diagnostic::error(
+                    format!("swizzle `.{}` mixes `xyzw` and `rgba`", field.name),
+                    field.span,
+                    "use one set of letters per swizzle",
+                ));
                 return None;
             }
             if usize::from(index) >= base.width() {
-                self.err(
-                    Diagnostic::error(
-                        format!("`{base}` has no component `{c}`"),
-                        field.span,
-                        format!("`{base}` has {} components", base.width()),
-                    ),
-                );
+                self.err(Diagnostic::error(
+                    format!("`{base}` has no component `{c}`"),
+                    field.span,
+                    format!("`{base}` has {} components", base.width()),
+                ));
                 return None;
             }
             indices.push(index);
         }
         if indices.len() > 4 {
-            self.err(
-                Diagnostic::error(
-                    format!("swizzle `.{}` is longer than 4 components", field.name),
-                    field.span,
-                    "at most 4",
-                ),
-            );
+            self.err(Diagnostic::error(
+                format!("swizzle `.{}` is longer than 4 components", field.name),
+                field.span,
+                "at most 4",
+            ));
             return None;
         }
         Some(indices)
@@ -658,7 +686,8 @@ impl<'g> Checker<'g> {
                     Some((c, _)) if c < cost => {}
                     Some((c, prev)) if c == cost => {
                         // A user function beats a builtin of the same cost.
-                        let prev_user = matches!(sigs.get(prev).map(|s| s.callee), Some(Callee::User(_)));
+                        let prev_user =
+                            matches!(sigs.get(prev).map(|s| s.callee), Some(Callee::User(_)));
                         let this_user = matches!(sig.callee, Callee::User(_));
                         if this_user && !prev_user {
                             best = Some((cost, i));
@@ -685,10 +714,15 @@ impl<'g> Checker<'g> {
                 "no matching signature",
             );
             for sig in sigs.iter().take(10) {
-                d = d.with_note(format!("candidate: {}", builtins::describe(&callee.name, sig)));
+                d = d.with_note(format!(
+                    "candidate: {}",
+                    builtins::describe(&callee.name, sig)
+                ));
             }
             if sigs.iter().any(|s| s.splat) {
-                d = d.with_note("a float may stand for a vector argument of a componentwise builtin");
+                d = d.with_note(
+                    "a float may stand for a vector argument of a componentwise builtin",
+                );
             }
             if infos.iter().any(|a| a.ty == Type::Int && !a.int_const) {
                 d = d.with_help("an int variable needs `float(...)` to be passed as a float");
@@ -698,7 +732,11 @@ impl<'g> Checker<'g> {
         };
         if tied {
             self.err(Diagnostic::error(
-                format!("ambiguous call to `{}` with ({})", callee.name, arg_types.join(", ")),
+                format!(
+                    "ambiguous call to `{}` with ({})",
+                    callee.name,
+                    arg_types.join(", ")
+                ),
                 span,
                 "more than one overload matches equally well",
             ));
@@ -708,10 +746,10 @@ impl<'g> Checker<'g> {
             return Checked::error(span);
         };
         let mut args_out = Vec::with_capacity(checked.len());
-        for (c, &p) in checked.iter().zip(&sig.params) {
+        for (c, &p) in checked.into_iter().zip(&sig.params) {
             match self.convert(c, p, sig.splat) {
-                Some(e) => args_out.push(e),
-                None => return Checked::error(span),
+                Ok(e) => args_out.push(e),
+                Err(_) => return Checked::error(span),
             }
         }
         let kind = match sig.callee {
@@ -752,35 +790,47 @@ impl<'g> Checker<'g> {
             "vec3" => Type::Vec3,
             _ => Type::Vec4,
         };
-        if let [one] = args.as_slice() {
+        let mut args = args;
+        if args.len() == 1
+            && let Some(one) = args.pop()
+        {
             if one.e.ty == ty {
-                return Checked::plain(one.e.clone());
+                return Checked::plain(one.e);
             }
-            if let Some(e) = self.convert(one, ty, true) {
-                return Checked::plain(TExpr { span, ..e });
+            match self.convert(one, ty, true) {
+                Ok(e) => return Checked::plain(TExpr { span, ..e }),
+                Err(one) => args.push(one),
             }
         }
         let mut parts = Vec::with_capacity(args.len());
         let mut width = 0;
-        for a in &args {
-            let part = if a.e.ty.is_vector() {
-                Some(a.e.clone())
+        for a in args {
+            let (aty, aspan) = (a.e.ty, a.e.span);
+            let part = if aty.is_vector() {
+                Ok(a.e)
             } else {
                 self.convert(a, Type::Float, false)
             };
             match part {
-                Some(p) => {
+                Ok(p) => {
                     width += p.ty.width();
                     parts.push(p);
                 }
-                None => {
+                Err(_) => {
                     self.err(
                         Diagnostic::error(
-                            format!("`{}` takes floats and float vectors, found `{}`", callee.name, a.e.ty),
-                            a.e.span,
-                            format!("this is `{}`", a.e.ty),
+                            format!(
+                                "`{}` takes floats and float vectors, found `{aty}`",
+                                callee.name
+                            ),
+                            aspan,
+                            format!("this is `{aty}`"),
                         )
-                        .with_help(if a.e.ty == Type::Int { "convert with `float(...)`" } else { "pass float components" }),
+                        .with_help(if aty == Type::Int {
+                            "convert with `float(...)`"
+                        } else {
+                            "pass float components"
+                        }),
                     );
                     return Checked::error(span);
                 }
@@ -812,10 +862,18 @@ impl<'g> Checker<'g> {
     }
 
     fn construct_scalar(&mut self, callee: &ast::Ident, args: Vec<Checked>, span: Span) -> Checked {
-        let want = if callee.name == "float" { Type::Float } else { Type::Int };
+        let want = if callee.name == "float" {
+            Type::Float
+        } else {
+            Type::Int
+        };
         let [one] = args.as_slice() else {
             self.err(Diagnostic::error(
-                format!("`{}(...)` takes one argument, found {}", callee.name, args.len()),
+                format!(
+                    "`{}(...)` takes one argument, found {}",
+                    callee.name,
+                    args.len()
+                ),
                 span,
                 "one argument expected",
             ));
@@ -823,17 +881,25 @@ impl<'g> Checker<'g> {
         };
         if one.e.ty == want {
             return Checked {
-                e: TExpr { span, ..one.e.clone() },
+                e: TExpr {
+                    span,
+                    ..one.e.clone()
+                },
                 int_const: one.int_const,
             };
         }
-        if want == Type::Float && let Some(v) = one.int_const {
+        if want == Type::Float
+            && let Some(v) = one.int_const
+        {
             return Checked::plain(float_lit(v, span));
         }
         if one.e.ty.is_vector() {
             self.err(
                 Diagnostic::error(
-                    format!("`{}(...)` takes a scalar, found `{}`", callee.name, one.e.ty),
+                    format!(
+                        "`{}(...)` takes a scalar, found `{}`",
+                        callee.name, one.e.ty
+                    ),
                     span,
                     "a vector",
                 )
@@ -921,7 +987,11 @@ impl<'g> Checker<'g> {
             Stmt::Return { value, .. } => {
                 let c = self.expr(value);
                 let ret = self.ret;
-                Some(TStmt::Return(self.expect(c, ret, "this function's return type")))
+                Some(TStmt::Return(self.expect(
+                    c,
+                    ret,
+                    "this function's return type",
+                )))
             }
             Stmt::Block(b) => Some(TStmt::Block(self.block(b))),
         }
@@ -976,14 +1046,27 @@ impl<'g> Checker<'g> {
         let info = self.vars.get(var).cloned()?;
         if info.kind != VarKind::Var {
             let (why, help) = match info.kind {
-                VarKind::Let => ("a `let` binding is immutable", "declare it with `var` to assign it"),
-                VarKind::FnParam => ("function parameters are immutable", "copy it into a `var` first"),
-                _ => ("the loop variable is read-only", "copy it into a `var` first"),
+                VarKind::Let => (
+                    "a `let` binding is immutable",
+                    "declare it with `var` to assign it",
+                ),
+                VarKind::FnParam => (
+                    "function parameters are immutable",
+                    "copy it into a `var` first",
+                ),
+                _ => (
+                    "the loop variable is read-only",
+                    "copy it into a `var` first",
+                ),
             };
             self.err(
-                Diagnostic::error(format!("cannot assign to `{}`", target.name), target.span, why)
-                    .with_secondary(info.span, "declared here")
-                    .with_help(help),
+                Diagnostic::error(
+                    format!("cannot assign to `{}`", target.name),
+                    target.span,
+                    why,
+                )
+                .with_secondary(info.span, "declared here")
+                .with_help(help),
             );
             return None;
         }
@@ -1033,12 +1116,50 @@ impl<'g> Checker<'g> {
     }
 }
 
+/// Appends `left op right` to `left`'s chain when the types allow it, so
+/// operator runs stay flat.
+fn flatten(e: TExpr) -> TExpr {
+    let TExpr { kind, ty, span } = e;
+    let TKind::Binary(op, left, right) = kind else {
+        return TExpr { kind, ty, span };
+    };
+    if left.ty != ty {
+        return TExpr {
+            kind: TKind::Binary(op, left, right),
+            ty,
+            span,
+        };
+    }
+    let left = *left;
+    let kind = match left.kind {
+        TKind::Chain(first, mut steps) => {
+            steps.push((op, *right));
+            TKind::Chain(first, steps)
+        }
+        TKind::Binary(op1, a, b) if a.ty == ty && b.ty == ty => {
+            TKind::Chain(a, vec![(op1, *b), (op, *right)])
+        }
+        other => TKind::Binary(
+            op,
+            Box::new(TExpr {
+                kind: other,
+                ty: left.ty,
+                span: left.span,
+            }),
+            right,
+        ),
+    };
+    TExpr { kind, ty, span }
+}
+
 /// Whether every path through `stmts` ends in a `return` (a `for` never counts).
 pub fn definitely_returns(stmts: &[TStmt]) -> bool {
     stmts.iter().any(|s| match s {
         TStmt::Return(_) => true,
         TStmt::Block(b) => definitely_returns(b),
-        TStmt::If { then, otherwise, .. } => definitely_returns(then) && definitely_returns(otherwise),
+        TStmt::If {
+            then, otherwise, ..
+        } => definitely_returns(then) && definitely_returns(otherwise),
         _ => false,
     })
 }
