@@ -63,8 +63,12 @@ impl std::fmt::Display for CompileError {
 impl std::error::Error for CompileError {}
 
 fn internal(message: String, span: Span) -> Diagnostic {
-    Diagnostic::error(format!("internal compiler error: {message}"), span, "while compiling this")
-        .with_note("this is a bug in Wrinkle; please report it with the file that caused it")
+    Diagnostic::error(
+        format!("internal compiler error: {message}"),
+        span,
+        "while compiling this",
+    )
+    .with_note("this is a bug in Wrinkle; please report it with the file that caused it")
 }
 
 /// Compiles raw bytes (checked to be UTF-8 and within the size limit).
@@ -95,7 +99,10 @@ pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> 
     };
     if source.len() > MAX_SOURCE_BYTES {
         let d = Diagnostic::error(
-            format!("source file too large: {} bytes (the limit is 1 MiB)", source.len()),
+            format!(
+                "source file too large: {} bytes (the limit is 1 MiB)",
+                source.len()
+            ),
             Span::new(0, 0),
             "this file",
         );
@@ -113,8 +120,14 @@ pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> 
     for ((_, text), &b) in prelude::FILES.iter().zip(&prelude_bases) {
         prelude_files.push(front::parser::parse(text, b).map_err(|d| fail(d, &sources))?);
     }
-    let mut files = vec![front::sema::ParsedFile { file: &user, is_prelude: false }];
-    files.extend(prelude_files.iter().map(|f| front::sema::ParsedFile { file: f, is_prelude: true }));
+    let mut files = vec![front::sema::ParsedFile {
+        file: &user,
+        is_prelude: false,
+    }];
+    files.extend(prelude_files.iter().map(|f| front::sema::ParsedFile {
+        file: f,
+        is_prelude: true,
+    }));
     let whole = Span::new(0, source.len());
     let analysed = front::sema::analyse(&files, whole).map_err(|d| fail(d, &sources))?;
     let module = finish(analysed).map_err(|d| fail(vec![d], &sources))?;
@@ -124,14 +137,15 @@ pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> 
 /// Verifies, optimises and differentiates the lowered entry points.
 fn finish(a: front::sema::Analysed) -> Result<ir::Module, Diagnostic> {
     let verify = |f: &ir::Function, stage: &str| {
-        valid::validate_function(f).map_err(|e| internal(format!("invalid IR after {stage}: {e}"), f.span))
+        valid::validate_function(f)
+            .map_err(|e| internal(format!("invalid IR after {stage}: {e}"), f.span))
     };
     let mut height = a.height;
     verify(&height, "lowering")?;
     proc::opt::optimize(&mut height);
     verify(&height, "optimisation")?;
-    let mut height_grad =
-        proc::autodiff::differentiate(&height).map_err(|e| internal(format!("autodiff: {e}"), height.span))?;
+    let mut height_grad = proc::autodiff::differentiate(&height)
+        .map_err(|e| internal(format!("autodiff: {e}"), height.span))?;
     verify(&height_grad, "autodiff")?;
     proc::opt::optimize(&mut height_grad);
     verify(&height_grad, "optimisation of the gradient")?;
@@ -150,12 +164,18 @@ fn finish(a: front::sema::Analysed) -> Result<ir::Module, Diagnostic> {
         height_grad,
         albedo,
     };
-    valid::validate_module(&module).map_err(|e| internal(format!("invalid module: {e}"), module.height.span))?;
+    valid::validate_module(&module)
+        .map_err(|e| internal(format!("invalid module: {e}"), module.height.span))?;
     Ok(module)
 }
 
 /// Evaluates `(F, F_u, F_v)` at one point with the reference interpreter.
-pub fn eval_grad(module: &ir::Module, params: &ir::ParamValues, u: f32, v: f32) -> Result<[f32; 3], interp::InterpError> {
+pub fn eval_grad(
+    module: &ir::Module,
+    params: &ir::ParamValues,
+    u: f32,
+    v: f32,
+) -> Result<[f32; 3], interp::InterpError> {
     let out = interp::eval(
         &module.height_grad,
         params,

@@ -7,10 +7,25 @@ use std::fmt;
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParamError {
     Syntax(String),
-    Unknown { name: String, valid: String },
-    BadValue { name: String, ty: Type, value: String },
-    NotFinite { name: String, value: String },
-    OutOfRange { name: String, value: String, lo: f64, hi: f64 },
+    Unknown {
+        name: String,
+        valid: String,
+    },
+    BadValue {
+        name: String,
+        ty: Type,
+        value: String,
+    },
+    NotFinite {
+        name: String,
+        value: String,
+    },
+    OutOfRange {
+        name: String,
+        value: String,
+        lo: f64,
+        hi: f64,
+    },
 }
 
 impl fmt::Display for ParamError {
@@ -24,14 +39,23 @@ impl fmt::Display for ParamError {
                 let form = match ty {
                     Type::Int => "an integer such as 3".to_string(),
                     Type::Float => "a number such as 0.5".to_string(),
-                    t => format!("{} comma-separated numbers such as {}", t.width(), vec!["0.5"; t.width()].join(",")),
+                    t => format!(
+                        "{} comma-separated numbers such as {}",
+                        t.width(),
+                        vec!["0.5"; t.width()].join(",")
+                    ),
                 };
                 write!(f, "param `{name}` is `{ty}`: `{value}` is not {form}")
             }
             ParamError::NotFinite { name, value } => {
                 write!(f, "param `{name}`: `{value}` is not a finite number")
             }
-            ParamError::OutOfRange { name, value, lo, hi } => {
+            ParamError::OutOfRange {
+                name,
+                value,
+                lo,
+                hi,
+            } => {
                 write!(f, "param `{name}`: {value} is outside its range {lo}..{hi}")
             }
         }
@@ -51,7 +75,11 @@ pub fn describe_params(params: &[Param]) -> String {
             let default = match &p.default {
                 ConstValue::Bool(b) => b.to_string(),
                 ConstValue::Int(i) => i.to_string(),
-                ConstValue::Float(c) => c.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","),
+                ConstValue::Float(c) => c
+                    .iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
             };
             match p.range {
                 Some((lo, hi)) => format!("{}: {} = {default} in {lo}..{hi}", p.name, p.ty),
@@ -120,7 +148,11 @@ pub fn parse_value(p: &Param, text: &str) -> Result<ConstValue, ParamError> {
 }
 
 /// Applies `NAME=VALUE` to `values` (starting from the module's defaults).
-pub fn apply_assignment(module: &Module, values: &mut ParamValues, assignment: &str) -> Result<(), ParamError> {
+pub fn apply_assignment(
+    module: &Module,
+    values: &mut ParamValues,
+    assignment: &str,
+) -> Result<(), ParamError> {
     let Some((name, value)) = assignment.split_once('=') else {
         return Err(ParamError::Syntax(assignment.to_string()));
     };
