@@ -9,3 +9,4 @@
 pub mod front;
 pub mod ir;
 pub mod numeric;
+pub mod proc;
