@@ -16,15 +16,27 @@
 //!
 //! ## Symbolic zeros
 //!
-//! A tangent is an `Option<ExprId>` where `None` means "exactly zero". Params,
-//! literals, int- and bool-derived values and hashes have zero tangents, and in
-//! a typical height function most expressions depend on only one of u and v or
-//! on neither. Representing that zero symbolically means the rules below never
-//! emit `0 * x` or `x + 0` (which the optimiser could not remove anyway: they
-//! are not IEEE identities for inf/NaN/-0). A zero is only materialised as a
-//! literal where a value is needed: a `Store` into a tangent local (the local
-//! may hold a nonzero tangent from another store), one arm of a `Select`, or a
-//! component of a `Compose`.
+//! Each direction's tangent is an `Option<ExprId>` where `None` means
+//! "exactly zero". Params, literals, int- and bool-derived values and hashes
+//! have zero tangents, and in a typical height function many expressions
+//! depend on only one of u and v, or on neither. Representing that zero
+//! symbolically means the rules below never emit `0 * x` or `x + 0` (which the
+//! optimiser could not remove anyway: they are not IEEE identities for
+//! inf/NaN/-0). A zero is only materialised as a literal where a value is
+//! needed: a `Store` into a tangent local (the local may hold a nonzero
+//! tangent from another store), one arm of a `Select`, or a component of a
+//! `Compose`. Reading a component of a tangent that is such a materialised
+//! zero gives the symbolic zero back, so `vec2(u, v).y` has no d/du code.
+//!
+//! ## Factored tangents
+//!
+//! A [`Tangent`] is `factor · (base_u, base_v)`: a pair of per-direction
+//! tangents times an optional common factor (of the same type, applied
+//! componentwise). Rules multiply the factor, not both directions, so a chain
+//! of scalar operations after one varying value (`sin(length(p) * k) * exp(…)`)
+//! costs one operation per step instead of two; terms with the same base add
+//! their factors. The pair is multiplied out only where the two directions
+//! must be separate values (stores, composes, dots, different bases meeting).
 //!
 //! Locals get tangent locals only when some store gives them a nonzero tangent
 //! ("active" locals). That is found by re-running the pass with a growing
@@ -35,11 +47,14 @@
 //! SPEC §7 requires a tangent of 0, never NaN or inf, wherever the derivative
 //! does not exist or is infinite (kinks, `sqrt(0)`, `pow(0, 0.5)`, `asin(1)`,
 //! division by zero …). Such rules compute a *guarded factor*
-//! `cond ? partial : 0` with an IR `Select` and multiply the operand tangent by
-//! it; the unselected arm may be inf or NaN, which `Select` discards. `Select`
-//! takes a scalar condition, so a guard on a vector operation is built per
-//! component (`Extract`, scalar rule, `Compose`); when the guarded operand is a
-//! known nonzero constant no guard is emitted at all.
+//! `cond ? partial : 0` with an IR `Select` and multiply operand tangents by
+//! it; the unselected arm may be inf or NaN, which `Select` discards. Guards
+//! are always on factors that multiply operand tangents (finite wherever the
+//! inputs are), never on a product computed with the possibly infinite
+//! partial, because `0 * inf` is NaN. `Select` takes a scalar condition, so a
+//! guard on a vector operation is built per component (`Extract`, scalar rule,
+//! `Compose`) unless the guarded operand is a splat; when it is a known
+//! nonzero constant no guard is emitted at all.
 //!
 //! Selections (`min`, `max`, `clamp`, `saturate`, `?:`) take the tangent of
 //! the value they return, with the same comparisons as the primal (BRIEF:
@@ -80,11 +95,32 @@ impl fmt::Display for AutodiffError {
 
 impl std::error::Error for AutodiffError {}
 
-/// The two tangents (d/du, d/dv) of one value; `None` is an exact zero.
-pub type Tangent = [Option<ExprId>; 2];
+/// Per-direction tangents (d/du, d/dv) of one value; `None` is an exact zero.
+pub type Pair = [Option<ExprId>; 2];
+
+/// The tangents of one value, `factor · base` (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tangent {
+    /// Multiplies both directions of `base`; `None` is 1.
+    factor: Option<ExprId>,
+    base: Pair,
+}
+
+impl Tangent {
+    fn explicit(base: Pair) -> Self {
+        Tangent { factor: None, base }
+    }
+
+    fn is_zero(&self) -> bool {
+        self.base == [None, None]
+    }
+}
 
 /// The tangent of a constant.
-const ZERO: Tangent = [None, None];
+const ZERO: Tangent = Tangent {
+    factor: None,
+    base: [None, None],
+};
 
 /// Rounds of activity discovery before every float-like local is simply
 /// treated as active (always correct, merely larger before optimisation).
@@ -217,8 +253,9 @@ impl<'a> Differentiator<'a> {
         let result = self.mapped(src.result)?;
         let tangent = self.tangent_of(src.result);
         self.span = src.span;
-        let du = self.materialize(tangent[0], Type::Float);
-        let dv = self.materialize(tangent[1], Type::Float);
+        let [du, dv] = self.pair(tangent, Type::Float);
+        let du = self.materialize(du, Type::Float);
+        let dv = self.materialize(dv, Type::Float);
         let grad = self.emit(ExprKind::Compose(vec![result, du, dv]), Type::Vec3);
         let mut body = std::mem::take(&mut self.prologue);
         body.append(&mut self.current);
@@ -318,13 +355,18 @@ impl<'a> Differentiator<'a> {
         let first_new = self.exprs.len();
         let tangent = self.tangent_rule(&kind, expr.ty, id, &operand_tangents)?;
         if let Some(name) = &expr.name {
-            for (dir, t) in tangent.iter().enumerate() {
-                if let Some(t) = t
+            let named = [
+                (tangent.factor, format!("d_{name}")),
+                (tangent.base[0], tangent_name(0, name)),
+                (tangent.base[1], tangent_name(1, name)),
+            ];
+            for (id, label) in named {
+                if let Some(t) = id
                     && t.index() >= first_new
                     && let Some(e) = self.exprs.get_mut(t.index())
                     && e.name.is_none()
                 {
-                    e.name = Some(tangent_name(dir, name));
+                    e.name = Some(label);
                 }
             }
         }
@@ -344,8 +386,9 @@ impl<'a> Differentiator<'a> {
         let tangent = self.tangent_of(value);
         match self.tangent_locals.get(local.index()).copied().flatten() {
             Some(pair) => {
+                let values = self.pair(tangent, ty);
                 for (dir, tangent_local) in pair.into_iter().enumerate() {
-                    let value = self.materialize(tangent[dir], ty);
+                    let value = self.materialize(values[dir], ty);
                     self.current.push(Stmt::Store {
                         local: tangent_local,
                         value,
@@ -353,7 +396,7 @@ impl<'a> Differentiator<'a> {
                 }
             }
             None => {
-                if tangent != ZERO
+                if !tangent.is_zero()
                     && let Some(d) = self.discovered.get_mut(local.index())
                 {
                     *d = true;
@@ -395,7 +438,7 @@ impl<'a> Differentiator<'a> {
 
     // ---- the rules ---------------------------------------------------------
 
-    /// The tangents of `result`, the copy of a primal expression of kind `kind`
+    /// The tangent of `result`, the copy of a primal expression of kind `kind`
     /// (operands already mapped) and type `ty`, from its operands' tangents
     /// (`tans[i]` belongs to operand `i` in [`operands`] order).
     fn tangent_rule(
@@ -411,16 +454,16 @@ impl<'a> Differentiator<'a> {
             return Ok(ZERO);
         }
         let is_leaf = matches!(kind, ExprKind::Arg(_) | ExprKind::Load(_));
-        if !is_leaf && tans.iter().all(|t| *t == ZERO) {
-            // Linear in nothing that varies: every rule below gives zero.
+        if !is_leaf && tans.iter().all(Tangent::is_zero) {
+            // Nothing that varies flows in: every rule below gives zero.
             return Ok(ZERO);
         }
         let t = |i: usize| tans.get(i).copied().unwrap_or(ZERO);
         Ok(match kind {
             ExprKind::Literal(_) | ExprKind::Param(_) | ExprKind::Convert(_) => ZERO,
             ExprKind::Arg(n) => match n {
-                0 => [Some(self.constant(1.0, Float)), None],
-                1 => [None, Some(self.constant(1.0, Float))],
+                0 => Tangent::explicit([Some(self.constant(1.0, Float)), None]),
+                1 => Tangent::explicit([None, Some(self.constant(1.0, Float))]),
                 _ => {
                     return Err(malformed(format!(
                         "argument {n} of a two-argument function"
@@ -429,10 +472,10 @@ impl<'a> Differentiator<'a> {
             },
             ExprKind::Load(local) => {
                 match self.tangent_locals.get(local.index()).copied().flatten() {
-                    Some([du, dv]) => [
+                    Some([du, dv]) => Tangent::explicit([
                         Some(self.emit(ExprKind::Load(du), ty)),
                         Some(self.emit(ExprKind::Load(dv), ty)),
-                    ],
+                    ]),
                     None => ZERO,
                 }
             }
@@ -449,44 +492,74 @@ impl<'a> Differentiator<'a> {
                         self.t_add(left, right, ty)
                     }
                     B::Div => {
-                        // d(a/b) = (da - (a/b)·db) / b; 0 where b == 0.
-                        let y_db = self.t_scale(result, t(1));
-                        let numerator = self.t_sub(t(0), y_db, ty);
-                        let quotient = self.t_div(numerator, b, ty);
-                        self.guard_nonzero(b, quotient, ty)?
+                        // d(a/b) = da·(1/b) - db·(a/b)·(1/b); 0 where b == 0.
+                        let one = self.constant(1.0, ty);
+                        let inverse = self.binary(B::Div, one, b, ty);
+                        let by_a = self.guard_nonzero(b, inverse, ty);
+                        let left = self.t_scale(by_a, t(0));
+                        let right = if t(1).is_zero() {
+                            ZERO
+                        } else {
+                            let ratio = self.binary(B::Mul, result, inverse, ty);
+                            let by_b = self.guard_nonzero(b, ratio, ty);
+                            self.t_scale(by_b, t(1))
+                        };
+                        self.t_sub(left, right, ty)
                     }
                     B::Mod => {
                         // a - b·floor(a/b): da - floor(a/b)·db; 0 where b == 0.
-                        let floor_db = if t(1) == ZERO {
+                        let left = if self.needs_nonzero_guard(b) {
+                            let one = self.constant(1.0, ty);
+                            let keep = self.guard_nonzero(b, one, ty);
+                            self.t_scale(keep, t(0))
+                        } else {
+                            t(0)
+                        };
+                        let right = if t(1).is_zero() {
                             ZERO
                         } else {
                             let q = self.binary(B::Div, a, b, ty);
-                            let fq = self.builtin(Builtin::Floor, vec![q], ty);
-                            self.t_scale(fq, t(1))
+                            let floor_q = self.builtin(Builtin::Floor, vec![q], ty);
+                            let by_b = self.guard_nonzero(b, floor_q, ty);
+                            self.t_scale(by_b, t(1))
                         };
-                        let tangent = self.t_sub(t(0), floor_db, ty);
-                        self.guard_nonzero(b, tangent, ty)?
+                        self.t_sub(left, right, ty)
                     }
                     B::Eq | B::Ne | B::Lt | B::Le | B::Gt | B::Ge | B::And | B::Or => ZERO,
                 }
             }
             ExprKind::Select { cond, .. } => self.t_select(*cond, t(1), t(2), ty),
-            ExprKind::Splat(_) => t(0).map(|d| d.map(|d| self.emit(ExprKind::Splat(d), ty))),
+            ExprKind::Splat(_) => {
+                let tan = t(0);
+                Tangent {
+                    factor: tan.factor.map(|f| self.emit(ExprKind::Splat(f), ty)),
+                    base: tan
+                        .base
+                        .map(|d| d.map(|d| self.emit(ExprKind::Splat(d), ty))),
+                }
+            }
             ExprKind::Compose(parts) => {
-                let mut out = ZERO;
-                for (dir, slot) in out.iter_mut().enumerate() {
-                    if tans.iter().any(|tan| tan[dir].is_some()) {
-                        let components = (0..parts.len())
-                            .map(|i| self.materialize(t(i)[dir], Float))
+                let pairs: Vec<Pair> = (0..parts.len()).map(|i| self.pair(t(i), Float)).collect();
+                let mut base = [None, None];
+                for (dir, slot) in base.iter_mut().enumerate() {
+                    if pairs.iter().any(|p| p[dir].is_some()) {
+                        let components = pairs
+                            .iter()
+                            .map(|p| self.materialize(p[dir], Float))
                             .collect();
                         *slot = Some(self.emit(ExprKind::Compose(components), ty));
                     }
                 }
-                out
+                Tangent::explicit(base)
             }
-            ExprKind::Extract(_, k) => t(0).map(|d| d.map(|d| self.component(d, usize::from(*k)))),
+            ExprKind::Extract(_, k) => self.tangent_component(t(0), usize::from(*k)),
             ExprKind::Swizzle(_, idx) => {
-                t(0).map(|d| d.map(|d| self.emit(ExprKind::Swizzle(d, idx.clone()), ty)))
+                let tan = t(0);
+                let mut swizzle = |d: ExprId| self.emit(ExprKind::Swizzle(d, idx.clone()), ty);
+                Tangent {
+                    factor: tan.factor.map(&mut swizzle),
+                    base: tan.base.map(|d| d.map(&mut swizzle)),
+                }
             }
             ExprKind::Builtin(b, args) => {
                 if args.len() != b.arity() {
@@ -528,7 +601,7 @@ impl<'a> Differentiator<'a> {
                         &[t(0), t(1), t(2)],
                         |s, x, d| {
                             let (x, lo, hi) = (x[0], x[1], x[2]);
-                            if d[1] == ZERO && d[2] == ZERO {
+                            if d[1].is_zero() && d[2].is_zero() {
                                 // Constant bounds: dx strictly inside, else 0.
                                 let above = s.binary(B::Lt, lo, x, Bool);
                                 let below = s.binary(B::Lt, x, hi, Bool);
@@ -561,7 +634,7 @@ impl<'a> Differentiator<'a> {
                         let d_ba = self.t_sub(t(1), t(0), ty);
                         let scaled = self.t_scale(tt, d_ba);
                         let first = self.t_add(t(0), scaled, ty);
-                        let second = if t(2) == ZERO {
+                        let second = if t(2).is_zero() {
                             ZERO
                         } else {
                             let diff = self.binary(B::Sub, bb, a, ty);
@@ -574,8 +647,8 @@ impl<'a> Differentiator<'a> {
                         &[args[0], args[1], args[2]],
                         &[t(0), t(1), t(2)],
                         |s, x, d| {
-                            // r = (x - e0)/(e1 - e0); y = r²(3 - 2r) inside
-                            // (0, 1): dy = 6r(1 - r)·((dx - de0) - r·(de1 - de0))/(e1 - e0).
+                            // r = (x - e0)/(e1 - e0), y = r²(3 - 2r) inside (0, 1):
+                            // dy = F·(dx - de0) - F·r·(de1 - de0), F = 6r(1 - r)/(e1 - e0).
                             let (e0, e1, x) = (x[0], x[1], x[2]);
                             let width = s.binary(B::Sub, e1, e0, Float);
                             let offset = s.binary(B::Sub, x, e0, Float);
@@ -589,13 +662,25 @@ impl<'a> Differentiator<'a> {
                             let six_r = s.binary(B::Mul, six, r, Float);
                             let one_minus_r = s.binary(B::Sub, one, r, Float);
                             let slope = s.binary(B::Mul, six_r, one_minus_r, Float);
-                            let factor = s.binary(B::Div, slope, width, Float);
-                            let factor = s.select(inside, factor, zero, Float);
-                            let d_x = s.t_sub(d[2], d[0], Float);
-                            let d_width = s.t_sub(d[1], d[0], Float);
-                            let r_dw = s.t_scale(r, d_width);
-                            let numerator = s.t_sub(d_x, r_dw, Float);
-                            Ok(s.t_scale(factor, numerator))
+                            let slope = s.binary(B::Div, slope, width, Float);
+                            // Outside (0, 1), e0 == e1 included, r and F may be
+                            // inf or NaN: both are guarded before any product.
+                            let f = s.select(inside, slope, zero, Float);
+                            let mut tangent = s.t_scale(f, d[2]);
+                            if !(d[0].is_zero() && d[1].is_zero()) {
+                                let r = s.select(inside, r, zero, Float);
+                                let f_r = s.binary(B::Mul, f, r, Float);
+                                if !d[0].is_zero() {
+                                    let by_e0 = s.binary(B::Sub, f_r, f, Float);
+                                    let term = s.t_scale(by_e0, d[0]);
+                                    tangent = s.t_add(tangent, term, Float);
+                                }
+                                if !d[1].is_zero() {
+                                    let term = s.t_scale(f_r, d[1]);
+                                    tangent = s.t_sub(tangent, term, Float);
+                                }
+                            }
+                            Ok(tangent)
                         },
                     )?,
                     Builtin::Fma => {
@@ -630,15 +715,15 @@ impl<'a> Differentiator<'a> {
                         self.t_scale(factor, t(0))
                     }
                     Builtin::Log | Builtin::Log2 => {
-                        let scale = if *b == Builtin::Log { 1.0 } else { LN_2 };
+                        let natural = *b == Builtin::Log;
                         self.componentwise(ty, &[args[0]], &[t(0)], |s, x, d| {
-                            // 1 / (x·scale), 0 at x <= 0.
+                            // 1 / x (log) or 1 / (x·ln 2) (log2), 0 at x <= 0.
                             let one = s.constant(1.0, Float);
-                            let denominator = if scale == 1.0 {
+                            let denominator = if natural {
                                 x[0]
                             } else {
-                                let k = s.constant(scale, Float);
-                                s.binary(B::Mul, x[0], k, Float)
+                                let ln2 = s.constant(LN_2, Float);
+                                s.binary(B::Mul, x[0], ln2, Float)
                             };
                             let slope = s.binary(B::Div, one, denominator, Float);
                             let factor = s.guard_positive(x[0], slope);
@@ -652,7 +737,7 @@ impl<'a> Differentiator<'a> {
                         |s, x, d| {
                             let (base, exponent, power) = (x[0], x[1], x[2]);
                             let mut tangent = ZERO;
-                            if d[0] != ZERO {
+                            if !d[0].is_zero() {
                                 // p·x^(p-1), where that is finite.
                                 let one = s.constant(1.0, Float);
                                 let p_minus_1 = s.binary(B::Sub, exponent, one, Float);
@@ -667,7 +752,7 @@ impl<'a> Differentiator<'a> {
                                 };
                                 tangent = s.t_scale(factor, d[0]);
                             }
-                            if d[1] != ZERO {
+                            if !d[1].is_zero() {
                                 // ln(x)·x^p, only for x > 0 (elsewhere pow is
                                 // not differentiable in p).
                                 let ln = s.builtin(Builtin::Log, vec![base], Float);
@@ -731,13 +816,13 @@ impl<'a> Differentiator<'a> {
                             let one = s.constant(1.0, Float);
                             let inverse = s.binary(B::Div, one, radius2, Float);
                             let inverse = s.guard_positive(radius2, inverse);
-                            let by_y = if d[0] == ZERO {
+                            let by_y = if d[0].is_zero() {
                                 ZERO
                             } else {
                                 let f = s.binary(B::Mul, x, inverse, Float);
                                 s.t_scale(f, d[0])
                             };
-                            let by_x = if d[1] == ZERO {
+                            let by_x = if d[1].is_zero() {
                                 ZERO
                             } else {
                                 let f = s.binary(B::Mul, y, inverse, Float);
@@ -772,9 +857,11 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Dot => {
                         let (a, bb) = (args[0], args[1]);
-                        let left = t(0).map(|d| d.map(|d| self.dot(d, bb)));
-                        let right = t(1).map(|d| d.map(|d| self.dot(a, d)));
-                        self.t_add(left, right, Float)
+                        let da = self.pair(t(0), arg_ty);
+                        let db = self.pair(t(1), arg_ty);
+                        let left = da.map(|d| d.map(|d| self.dot(d, bb)));
+                        let right = db.map(|d| d.map(|d| self.dot(a, d)));
+                        self.t_add(Tangent::explicit(left), Tangent::explicit(right), Float)
                     }
                     Builtin::Length => self.length_tangent(args[0], result, t(0)),
                     Builtin::Distance => {
@@ -793,26 +880,27 @@ impl<'a> Differentiator<'a> {
                             let inverse = self.binary(B::Div, one, length, Float);
                             let inverse = self.guard_positive(length, inverse);
                             let inverse = self.emit(ExprKind::Splat(inverse), ty);
-                            let mut out = ZERO;
-                            for (dir, slot) in out.iter_mut().enumerate() {
-                                if let Some(d) = t(0)[dir] {
+                            let dv = self.pair(t(0), ty);
+                            let across = dv.map(|d| {
+                                d.map(|d| {
                                     let along = self.dot(result, d);
                                     let along = self.emit(ExprKind::Splat(along), ty);
                                     let projection = self.binary(B::Mul, result, along, ty);
-                                    let across = self.binary(B::Sub, d, projection, ty);
-                                    *slot = Some(self.binary(B::Mul, across, inverse, ty));
-                                }
-                            }
-                            out
+                                    self.binary(B::Sub, d, projection, ty)
+                                })
+                            });
+                            self.t_scale(inverse, Tangent::explicit(across))
                         }
                     }
                     Builtin::Cross => {
                         let (a, bb) = (args[0], args[1]);
+                        let da = self.pair(t(0), ty);
+                        let db = self.pair(t(1), ty);
                         let left =
-                            t(0).map(|d| d.map(|d| self.builtin(Builtin::Cross, vec![d, bb], ty)));
+                            da.map(|d| d.map(|d| self.builtin(Builtin::Cross, vec![d, bb], ty)));
                         let right =
-                            t(1).map(|d| d.map(|d| self.builtin(Builtin::Cross, vec![a, d], ty)));
-                        self.t_add(left, right, ty)
+                            db.map(|d| d.map(|d| self.builtin(Builtin::Cross, vec![a, d], ty)));
+                        self.t_add(Tangent::explicit(left), Tangent::explicit(right), ty)
                     }
                 }
             }
@@ -823,7 +911,7 @@ impl<'a> Differentiator<'a> {
     /// 0 at `v == 0`; for a float, `sign(v)·dv`.
     fn length_tangent(&mut self, v: ExprId, result: ExprId, dv: Tangent) -> Tangent {
         let vty = self.ty(v);
-        if dv == ZERO {
+        if dv.is_zero() {
             return ZERO;
         }
         if !vty.is_vector() {
@@ -836,10 +924,11 @@ impl<'a> Differentiator<'a> {
         let direction = self.binary(BinaryOp::Div, v, length, vty);
         let zero_vector = self.constant(0.0, vty);
         let direction = self.select(positive, direction, zero_vector, vty);
-        dv.map(|d| d.map(|d| self.dot(direction, d)))
+        let dv = self.pair(dv, vty);
+        Tangent::explicit(dv.map(|d| d.map(|d| self.dot(direction, d))))
     }
 
-    /// When `x^(p-1)·p` is finite for a finite base `x` (None: always). With a
+    /// When `p·x^(p-1)` is finite for a finite base `x` (None: always). With a
     /// constant exponent most of the condition is decided here.
     fn pow_base_guard(&mut self, base: ExprId, exponent: ExprId) -> Option<ExprId> {
         use BinaryOp as B;
@@ -941,6 +1030,16 @@ impl<'a> Differentiator<'a> {
         }
     }
 
+    /// The two directions of `tangent` as separate values (of type `ty`).
+    fn pair(&mut self, tangent: Tangent, ty: Type) -> Pair {
+        match tangent.factor {
+            None => tangent.base,
+            Some(f) => tangent
+                .base
+                .map(|d| d.map(|d| self.binary(BinaryOp::Mul, f, d, ty))),
+        }
+    }
+
     fn unary(&mut self, op: UnaryOp, a: ExprId, ty: Type) -> ExprId {
         self.emit(ExprKind::Unary(op, a), ty)
     }
@@ -981,6 +1080,41 @@ impl<'a> Differentiator<'a> {
         self.select(positive, value, zero, Type::Float)
     }
 
+    /// Whether `divisor` may be zero (it is not a constant without zeros).
+    fn needs_nonzero_guard(&self, divisor: ExprId) -> bool {
+        self.constant_components(divisor)
+            .is_none_or(|c| c.contains(&0.0))
+    }
+
+    /// `value` where `divisor != 0`, else 0, per component (`value` and
+    /// `divisor` of type `ty`).
+    fn guard_nonzero(&mut self, divisor: ExprId, value: ExprId, ty: Type) -> ExprId {
+        use BinaryOp as B;
+        if !self.needs_nonzero_guard(divisor) {
+            return value;
+        }
+        let zero = self.constant(0.0, Type::Float);
+        let scalar_divisor = match self.exprs.get(divisor.index()).map(|e| &e.kind) {
+            Some(ExprKind::Splat(s)) => Some(*s),
+            _ if !ty.is_vector() => Some(divisor),
+            _ => None,
+        };
+        if let Some(s) = scalar_divisor {
+            let nonzero = self.binary(B::Ne, s, zero, Type::Bool);
+            let zeros = self.constant(0.0, ty);
+            return self.select(nonzero, value, zeros, ty);
+        }
+        let parts = (0..ty.width())
+            .map(|k| {
+                let d = self.component(divisor, k);
+                let v = self.component(value, k);
+                let nonzero = self.binary(B::Ne, d, zero, Type::Bool);
+                self.select(nonzero, v, zero, Type::Float)
+            })
+            .collect();
+        self.emit(ExprKind::Compose(parts), ty)
+    }
+
     /// Component `k` of a float vector; looks through `Splat` and `Compose`
     /// (their operands are evaluated, and visible, wherever they are).
     fn component(&mut self, id: ExprId, k: usize) -> ExprId {
@@ -993,6 +1127,30 @@ impl<'a> Differentiator<'a> {
             ExprKind::Compose(parts) if k < parts.len() => parts[k],
             _ if ty.is_vector() => self.emit(ExprKind::Extract(id, k as u8), Type::Float),
             _ => id,
+        }
+    }
+
+    /// Component `k` of a vector tangent. A component that is a materialised
+    /// zero becomes the symbolic zero again.
+    fn tangent_component(&mut self, tangent: Tangent, k: usize) -> Tangent {
+        let mut base = [None, None];
+        for (slot, d) in base.iter_mut().zip(tangent.base) {
+            if let Some(d) = d {
+                let c = self.component(d, k);
+                let zero = self
+                    .constant_components(c)
+                    .is_some_and(|v| v.iter().all(|x| *x == 0.0));
+                if !zero {
+                    *slot = Some(c);
+                }
+            }
+        }
+        if base == [None, None] {
+            return ZERO;
+        }
+        Tangent {
+            factor: tangent.factor.map(|f| self.component(f, k)),
+            base,
         }
     }
 
@@ -1016,16 +1174,14 @@ impl<'a> Differentiator<'a> {
         let mut parts: [Vec<Option<ExprId>>; 2] = [Vec::new(), Vec::new()];
         for k in 0..ty.width() {
             let xs: Vec<ExprId> = args.iter().map(|&a| self.component(a, k)).collect();
-            let ts: Vec<Tangent> = tans
-                .iter()
-                .map(|t| t.map(|d| d.map(|d| self.component(d, k))))
-                .collect();
+            let ts: Vec<Tangent> = tans.iter().map(|t| self.tangent_component(*t, k)).collect();
             let r = rule(self, &xs, &ts)?;
-            parts[0].push(r[0]);
-            parts[1].push(r[1]);
+            let [du, dv] = self.pair(r, Type::Float);
+            parts[0].push(du);
+            parts[1].push(dv);
         }
-        let mut out = ZERO;
-        for (slot, components) in out.iter_mut().zip(parts) {
+        let mut base = [None, None];
+        for (slot, components) in base.iter_mut().zip(parts) {
             if components.iter().any(Option::is_some) {
                 let ids = components
                     .into_iter()
@@ -1034,92 +1190,126 @@ impl<'a> Differentiator<'a> {
                 *slot = Some(self.emit(ExprKind::Compose(ids), ty));
             }
         }
-        Ok(out)
+        Ok(Tangent::explicit(base))
     }
 
-    /// `tangent` where `divisor != 0`, else 0 (per component). No guard for a
-    /// constant divisor without zero components.
-    fn guard_nonzero(
-        &mut self,
-        divisor: ExprId,
-        tangent: Tangent,
-        ty: Type,
-    ) -> Result<Tangent, AutodiffError> {
-        if tangent == ZERO {
-            return Ok(ZERO);
-        }
-        if let Some(c) = self.constant_components(divisor)
-            && c.iter().all(|x| *x != 0.0)
-        {
-            return Ok(tangent);
-        }
-        let scalar_divisor = match self.exprs.get(divisor.index()).map(|e| &e.kind) {
-            Some(ExprKind::Splat(s)) => Some(*s),
-            _ if !ty.is_vector() => Some(divisor),
-            _ => None,
-        };
-        if let Some(s) = scalar_divisor {
-            let zero = self.constant(0.0, Type::Float);
-            let nonzero = self.binary(BinaryOp::Ne, s, zero, Type::Bool);
-            return Ok(self.t_select(nonzero, tangent, ZERO, ty));
-        }
-        self.componentwise(ty, &[divisor], &[tangent], |s, x, d| {
-            let zero = s.constant(0.0, Type::Float);
-            let nonzero = s.binary(BinaryOp::Ne, x[0], zero, Type::Bool);
-            Ok(s.t_select(nonzero, d[0], ZERO, Type::Float))
-        })
-    }
+    // ---- tangent arithmetic with symbolic zeros and factors ----------------
 
-    // ---- tangent arithmetic with symbolic zeros ----------------------------
+    /// The factor of a nonzero tangent as a value (1 when implicit).
+    fn factor_value(&mut self, t: Tangent, ty: Type) -> ExprId {
+        match t.factor {
+            Some(f) => f,
+            None => self.constant(1.0, ty),
+        }
+    }
 
     fn t_add(&mut self, a: Tangent, b: Tangent, ty: Type) -> Tangent {
-        let mut out = ZERO;
-        for (dir, slot) in out.iter_mut().enumerate() {
-            *slot = match (a[dir], b[dir]) {
-                (Some(x), Some(y)) => Some(self.binary(BinaryOp::Add, x, y, ty)),
-                (x, None) | (None, x) => x,
-            };
-        }
-        out
+        self.t_combine(BinaryOp::Add, a, b, ty)
     }
 
     fn t_sub(&mut self, a: Tangent, b: Tangent, ty: Type) -> Tangent {
-        let mut out = ZERO;
-        for (dir, slot) in out.iter_mut().enumerate() {
-            *slot = match (a[dir], b[dir]) {
-                (Some(x), Some(y)) => Some(self.binary(BinaryOp::Sub, x, y, ty)),
-                (x, None) => x,
-                (None, Some(y)) => Some(self.unary(UnaryOp::Neg, y, ty)),
+        self.t_combine(BinaryOp::Sub, a, b, ty)
+    }
+
+    /// `a + b` or `a - b`: factors combine when the bases agree.
+    fn t_combine(&mut self, op: BinaryOp, a: Tangent, b: Tangent, ty: Type) -> Tangent {
+        if b.is_zero() {
+            return a;
+        }
+        if a.is_zero() {
+            return if op == BinaryOp::Sub {
+                self.t_neg(b, ty)
+            } else {
+                b
             };
         }
-        out
+        if a.base == b.base {
+            let fa = self.factor_value(a, ty);
+            let fb = self.factor_value(b, ty);
+            return Tangent {
+                factor: Some(self.binary(op, fa, fb, ty)),
+                base: a.base,
+            };
+        }
+        let pa = self.pair(a, ty);
+        let pb = self.pair(b, ty);
+        let mut base = [None, None];
+        for (dir, slot) in base.iter_mut().enumerate() {
+            *slot = match (pa[dir], pb[dir]) {
+                (Some(x), Some(y)) => Some(self.binary(op, x, y, ty)),
+                (x, None) => x,
+                (None, Some(y)) if op == BinaryOp::Sub => Some(self.unary(UnaryOp::Neg, y, ty)),
+                (None, y) => y,
+            };
+        }
+        Tangent::explicit(base)
     }
 
     fn t_neg(&mut self, a: Tangent, ty: Type) -> Tangent {
-        a.map(|d| d.map(|d| self.unary(UnaryOp::Neg, d, ty)))
+        if a.is_zero() {
+            return ZERO;
+        }
+        let factor = match a.factor {
+            Some(f) => self.unary(UnaryOp::Neg, f, ty),
+            None => self.constant(-1.0, ty),
+        };
+        Tangent {
+            factor: Some(factor),
+            base: a.base,
+        }
     }
 
     /// `factor · tangent` (same type).
     fn t_scale(&mut self, factor: ExprId, a: Tangent) -> Tangent {
+        if a.is_zero() {
+            return ZERO;
+        }
         let ty = self.ty(factor);
-        a.map(|d| d.map(|d| self.binary(BinaryOp::Mul, factor, d, ty)))
+        let factor = match a.factor {
+            Some(g) => self.binary(BinaryOp::Mul, factor, g, ty),
+            None => factor,
+        };
+        Tangent {
+            factor: Some(factor),
+            base: a.base,
+        }
     }
 
-    fn t_div(&mut self, a: Tangent, divisor: ExprId, ty: Type) -> Tangent {
-        a.map(|d| d.map(|d| self.binary(BinaryOp::Div, d, divisor, ty)))
-    }
-
-    /// `cond ? a : b` per direction; zero when both are.
+    /// `cond ? a : b`; with one base (or a zero side) only the factor is
+    /// selected. `a` and `b` are operand tangents, finite where the inputs
+    /// are, so `0 · base` stays 0.
     fn t_select(&mut self, cond: ExprId, a: Tangent, b: Tangent, ty: Type) -> Tangent {
-        let mut out = ZERO;
-        for (dir, slot) in out.iter_mut().enumerate() {
-            if a[dir].is_some() || b[dir].is_some() {
-                let accept = self.materialize(a[dir], ty);
-                let reject = self.materialize(b[dir], ty);
+        if a.is_zero() && b.is_zero() {
+            return ZERO;
+        }
+        if a.is_zero() || b.is_zero() || a.base == b.base {
+            let base = if a.is_zero() { b.base } else { a.base };
+            let fa = if a.is_zero() {
+                self.constant(0.0, ty)
+            } else {
+                self.factor_value(a, ty)
+            };
+            let fb = if b.is_zero() {
+                self.constant(0.0, ty)
+            } else {
+                self.factor_value(b, ty)
+            };
+            return Tangent {
+                factor: Some(self.select(cond, fa, fb, ty)),
+                base,
+            };
+        }
+        let pa = self.pair(a, ty);
+        let pb = self.pair(b, ty);
+        let mut base = [None, None];
+        for (dir, slot) in base.iter_mut().enumerate() {
+            if pa[dir].is_some() || pb[dir].is_some() {
+                let accept = self.materialize(pa[dir], ty);
+                let reject = self.materialize(pb[dir], ty);
                 *slot = Some(self.select(cond, accept, reject, ty));
             }
         }
-        out
+        Tangent::explicit(base)
     }
 }
 

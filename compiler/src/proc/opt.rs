@@ -94,13 +94,14 @@ pub fn try_optimize(f: &Function) -> Result<Function, OptError> {
 }
 
 /// Operations a function performs: evaluated expressions other than
-/// literals, args and params (which cost nothing).
+/// literals, args, params and constant vectors (splats and composes of
+/// literals), which cost nothing at run time.
 pub fn op_count(f: &Function) -> usize {
     fn count(block: &Block, f: &Function) -> usize {
         block
             .iter()
             .map(|s| match s {
-                Stmt::Eval(id) => usize::from(f.expr(*id).is_some_and(|e| !is_leaf(&e.kind))),
+                Stmt::Eval(id) => usize::from(!is_free(f, *id)),
                 Stmt::Store { .. } => 0,
                 Stmt::If { accept, reject, .. } => count(accept, f) + count(reject, f),
                 Stmt::Loop { body, .. } => count(body, f),
@@ -108,6 +109,19 @@ pub fn op_count(f: &Function) -> usize {
             .sum()
     }
     count(&f.body, f)
+}
+
+fn is_free(f: &Function, id: ExprId) -> bool {
+    let is_literal = |id: &ExprId| {
+        f.expr(*id)
+            .is_some_and(|e| matches!(e.kind, ExprKind::Literal(_)))
+    };
+    match f.expr(id).map(|e| &e.kind) {
+        Some(ExprKind::Splat(s)) => is_literal(s),
+        Some(ExprKind::Compose(parts)) => parts.iter().all(is_literal),
+        Some(kind) => is_leaf(kind),
+        None => true,
+    }
 }
 
 fn is_leaf(kind: &ExprKind) -> bool {

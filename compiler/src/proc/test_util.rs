@@ -1,1 +1,861 @@
-//! Test helpers.
+//! Test helpers for the IR passes: a small IR builder, a reference evaluator
+//! in f64 (so finite differences are accurate to ~1e-10 and derivative checks
+//! test the math, not f32 rounding), and a structural checker of the IR rules
+//! (single evaluation, operands first and in scope, operand types).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, dead_code)]
+
+use crate::ir::{
+    BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
+    Stmt, Type, UnaryOp,
+};
+use crate::numeric;
+use crate::proc::operands;
+
+/// Builds a flattened `height(u, v) -> float` statement by statement.
+pub struct IrBuilder {
+    pub f: Function,
+    stack: Vec<Block>,
+}
+
+impl Default for IrBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl IrBuilder {
+    pub fn new() -> Self {
+        IrBuilder {
+            f: Function {
+                name: "height".into(),
+                args: vec![("u".into(), Type::Float), ("v".into(), Type::Float)],
+                locals: Vec::new(),
+                exprs: Vec::new(),
+                body: Vec::new(),
+                result: ExprId(0),
+                ret_ty: Type::Float,
+                span: Span::default(),
+            },
+            stack: vec![Vec::new()],
+        }
+    }
+
+    pub fn push(&mut self, kind: ExprKind, ty: Type) -> ExprId {
+        let id = ExprId(self.f.exprs.len() as u32);
+        self.f.exprs.push(Expr {
+            kind,
+            ty,
+            span: Span::new(id.index(), id.index() + 1),
+            name: None,
+        });
+        self.stack.last_mut().unwrap().push(Stmt::Eval(id));
+        id
+    }
+
+    pub fn named(&mut self, id: ExprId, name: &str) -> ExprId {
+        self.f.exprs[id.index()].name = Some(name.into());
+        id
+    }
+
+    pub fn ty(&self, id: ExprId) -> Type {
+        self.f.exprs[id.index()].ty
+    }
+
+    pub fn u(&mut self) -> ExprId {
+        self.push(ExprKind::Arg(0), Type::Float)
+    }
+
+    pub fn v(&mut self) -> ExprId {
+        self.push(ExprKind::Arg(1), Type::Float)
+    }
+
+    pub fn lit(&mut self, x: f32) -> ExprId {
+        self.push(ExprKind::Literal(Literal::Float(x)), Type::Float)
+    }
+
+    pub fn int(&mut self, i: i32) -> ExprId {
+        self.push(ExprKind::Literal(Literal::Int(i)), Type::Int)
+    }
+
+    pub fn boolean(&mut self, b: bool) -> ExprId {
+        self.push(ExprKind::Literal(Literal::Bool(b)), Type::Bool)
+    }
+
+    pub fn param(&mut self, n: u32, ty: Type) -> ExprId {
+        self.push(ExprKind::Param(n), ty)
+    }
+
+    pub fn bin(&mut self, op: BinaryOp, a: ExprId, b: ExprId) -> ExprId {
+        let ty = if op.is_comparison() {
+            Type::Bool
+        } else {
+            self.ty(a)
+        };
+        self.push(ExprKind::Binary(op, a, b), ty)
+    }
+
+    pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.bin(BinaryOp::Add, a, b)
+    }
+
+    pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.bin(BinaryOp::Sub, a, b)
+    }
+
+    pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.bin(BinaryOp::Mul, a, b)
+    }
+
+    pub fn div(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.bin(BinaryOp::Div, a, b)
+    }
+
+    pub fn neg(&mut self, a: ExprId) -> ExprId {
+        let ty = self.ty(a);
+        self.push(ExprKind::Unary(UnaryOp::Neg, a), ty)
+    }
+
+    /// `k * x + c` for scalars, from literals.
+    pub fn affine(&mut self, x: ExprId, k: f32, c: f32) -> ExprId {
+        let k = self.lit(k);
+        let c = self.lit(c);
+        let kx = self.mul(k, x);
+        self.add(kx, c)
+    }
+
+    pub fn call(&mut self, b: Builtin, args: &[ExprId]) -> ExprId {
+        let ty = match b {
+            Builtin::Dot | Builtin::Length | Builtin::Distance | Builtin::Hash => Type::Float,
+            Builtin::Hash2 => Type::Vec2,
+            Builtin::Hash3 => Type::Vec3,
+            Builtin::Step | Builtin::Smoothstep => self.ty(*args.last().unwrap()),
+            _ => self.ty(args[0]),
+        };
+        self.push(ExprKind::Builtin(b, args.to_vec()), ty)
+    }
+
+    pub fn splat(&mut self, s: ExprId, ty: Type) -> ExprId {
+        self.push(ExprKind::Splat(s), ty)
+    }
+
+    pub fn compose(&mut self, parts: &[ExprId]) -> ExprId {
+        let ty = Type::float_of_width(parts.len()).unwrap();
+        self.push(ExprKind::Compose(parts.to_vec()), ty)
+    }
+
+    pub fn extract(&mut self, v: ExprId, k: u8) -> ExprId {
+        self.push(ExprKind::Extract(v, k), Type::Float)
+    }
+
+    pub fn swizzle(&mut self, v: ExprId, idx: &[u8]) -> ExprId {
+        let ty = Type::float_of_width(idx.len()).unwrap();
+        self.push(ExprKind::Swizzle(v, idx.to_vec()), ty)
+    }
+
+    pub fn select(&mut self, cond: ExprId, a: ExprId, b: ExprId) -> ExprId {
+        let ty = self.ty(a);
+        self.push(
+            ExprKind::Select {
+                cond,
+                accept: a,
+                reject: b,
+            },
+            ty,
+        )
+    }
+
+    pub fn convert(&mut self, x: ExprId, ty: Type) -> ExprId {
+        self.push(ExprKind::Convert(x), ty)
+    }
+
+    /// Sum of the components of a vector weighted 1, 2, 3, 4 (a float stays).
+    pub fn weighted_sum(&mut self, v: ExprId) -> ExprId {
+        let ty = self.ty(v);
+        if !ty.is_vector() {
+            return v;
+        }
+        let mut total = self.extract(v, 0);
+        for k in 1..ty.width() {
+            let c = self.extract(v, k as u8);
+            let w = self.lit((k + 1) as f32);
+            let wc = self.mul(w, c);
+            total = self.add(total, wc);
+        }
+        total
+    }
+
+    pub fn local(&mut self, name: &str, ty: Type) -> LocalId {
+        let id = LocalId(self.f.locals.len() as u32);
+        self.f.locals.push(Local {
+            name: name.into(),
+            ty,
+            span: Span::default(),
+        });
+        id
+    }
+
+    pub fn store(&mut self, local: LocalId, value: ExprId) {
+        self.stack
+            .last_mut()
+            .unwrap()
+            .push(Stmt::Store { local, value });
+    }
+
+    pub fn load(&mut self, local: LocalId) -> ExprId {
+        let ty = self.f.locals[local.index()].ty;
+        self.push(ExprKind::Load(local), ty)
+    }
+
+    pub fn if_else(
+        &mut self,
+        cond: ExprId,
+        accept: impl FnOnce(&mut Self),
+        reject: impl FnOnce(&mut Self),
+    ) {
+        self.stack.push(Vec::new());
+        accept(self);
+        let a = self.stack.pop().unwrap();
+        self.stack.push(Vec::new());
+        reject(self);
+        let r = self.stack.pop().unwrap();
+        self.stack.last_mut().unwrap().push(Stmt::If {
+            cond,
+            accept: a,
+            reject: r,
+            span: Span::default(),
+        });
+    }
+
+    pub fn for_loop(
+        &mut self,
+        counter: LocalId,
+        start: ExprId,
+        end: ExprId,
+        body: impl FnOnce(&mut Self),
+    ) {
+        self.stack.push(Vec::new());
+        body(self);
+        let b = self.stack.pop().unwrap();
+        self.stack.last_mut().unwrap().push(Stmt::Loop {
+            counter,
+            start,
+            end,
+            body: b,
+            span: Span::default(),
+        });
+    }
+
+    pub fn finish(mut self, result: ExprId) -> Function {
+        assert_eq!(self.stack.len(), 1, "unclosed block");
+        self.f.body = self.stack.pop().unwrap();
+        self.f.result = result;
+        self.f.ret_ty = self.f.exprs[result.index()].ty;
+        self.f
+    }
+}
+
+/// `amp · sin(d·freq) · exp(-3d)` with `d = length(vec2(u, v) - 0.5)`.
+pub fn ripples() -> Function {
+    let mut b = IrBuilder::new();
+    let u = b.u();
+    let v = b.v();
+    let freq = b.param(0, Type::Float);
+    let amp = b.param(1, Type::Float);
+    let p = b.compose(&[u, v]);
+    let half = b.lit(0.5);
+    let h = b.splat(half, Type::Vec2);
+    let q = b.sub(p, h);
+    let d = b.call(Builtin::Length, &[q]);
+    b.named(d, "d");
+    let df = b.mul(d, freq);
+    let s = b.call(Builtin::Sin, &[df]);
+    let m3 = b.lit(-3.0);
+    let e = b.mul(m3, d);
+    let x = b.call(Builtin::Exp, &[e]);
+    let ring = b.mul(s, x);
+    let r = b.mul(amp, ring);
+    b.finish(r)
+}
+
+/// Value noise summed over octaves in a loop, with locals, hashes, floor,
+/// fract, the smooth polynomial and nested mixes (the prelude's shape).
+pub fn value_fbm() -> Function {
+    let mut b = IrBuilder::new();
+    let u = b.u();
+    let v = b.v();
+    let counter = b.local("octave", Type::Int);
+    let total = b.local("total", Type::Float);
+    let scale = b.local("scale", Type::Float);
+    let amp = b.local("amp", Type::Float);
+    let zero = b.lit(0.0);
+    let one = b.lit(1.0);
+    let four = b.lit(4.0);
+    b.store(total, zero);
+    b.store(scale, four);
+    b.store(amp, one);
+    let start = b.int(0);
+    let end = b.int(4);
+    let uv = b.compose(&[u, v]);
+    b.for_loop(counter, start, end, |b| {
+        let s = b.load(scale);
+        let sv = b.splat(s, Type::Vec2);
+        let p = b.mul(uv, sv);
+        let cell = b.call(Builtin::Floor, &[p]);
+        let f = b.call(Builtin::Fract, &[p]);
+        let three = b.lit(3.0);
+        let two = b.lit(2.0);
+        let three_v = b.splat(three, Type::Vec2);
+        let two_v = b.splat(two, Type::Vec2);
+        let ff = b.mul(f, f);
+        let tf = b.mul(two_v, f);
+        let k = b.sub(three_v, tf);
+        let w = b.mul(ff, k);
+        let corner = |b: &mut IrBuilder, dx: f32, dy: f32| {
+            let dx = b.lit(dx);
+            let dy = b.lit(dy);
+            let o = b.compose(&[dx, dy]);
+            let c = b.add(cell, o);
+            b.call(Builtin::Hash, &[c])
+        };
+        let a = corner(b, 0.0, 0.0);
+        let bb = corner(b, 1.0, 0.0);
+        let c = corner(b, 0.0, 1.0);
+        let d = corner(b, 1.0, 1.0);
+        let wx = b.extract(w, 0);
+        let wy = b.extract(w, 1);
+        let bottom = b.call(Builtin::Mix, &[a, bb, wx]);
+        let top = b.call(Builtin::Mix, &[c, d, wx]);
+        let n = b.call(Builtin::Mix, &[bottom, top, wy]);
+        let am = b.load(amp);
+        let t = b.load(total);
+        let contribution = b.mul(am, n);
+        let t2 = b.add(t, contribution);
+        b.store(total, t2);
+        let half = b.lit(0.5);
+        let am2 = b.mul(am, half);
+        b.store(amp, am2);
+        let two = b.lit(2.0);
+        let s2 = b.mul(s, two);
+        b.store(scale, s2);
+    });
+    let r = b.load(total);
+    b.finish(r)
+}
+
+/// A value of the f64 reference evaluator.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Val {
+    B(bool),
+    I(i32),
+    F(Vec<f64>),
+}
+
+impl Val {
+    pub fn floats(&self) -> &[f64] {
+        match self {
+            Val::F(v) => v,
+            other => panic!("expected a float value, found {other:?}"),
+        }
+    }
+
+    fn zero(ty: Type) -> Val {
+        match ty {
+            Type::Bool => Val::B(false),
+            Type::Int => Val::I(0),
+            _ => Val::F(vec![0.0; ty.width()]),
+        }
+    }
+}
+
+/// Evaluates `f` at `args` in f64 arithmetic (SPEC/BRIEF semantics otherwise).
+pub fn eval64(f: &Function, args: &[f64], params: &[Val]) -> Val {
+    let mut ev = Eval64 {
+        f,
+        args,
+        params,
+        values: vec![None; f.exprs.len()],
+        locals: f.locals.iter().map(|l| Val::zero(l.ty)).collect(),
+    };
+    ev.block(&f.body);
+    ev.values[f.result.index()]
+        .clone()
+        .expect("result not evaluated")
+}
+
+struct Eval64<'a> {
+    f: &'a Function,
+    args: &'a [f64],
+    params: &'a [Val],
+    values: Vec<Option<Val>>,
+    locals: Vec<Val>,
+}
+
+fn zip(a: &[f64], b: &[f64], op: impl Fn(f64, f64) -> f64) -> Vec<f64> {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| op(*x, *y)).collect()
+}
+
+fn sign64(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn min64(a: f64, b: f64) -> f64 {
+    if b < a { b } else { a }
+}
+
+fn max64(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
+}
+
+fn dot64(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl Eval64<'_> {
+    fn get(&self, id: ExprId) -> Val {
+        self.values[id.index()]
+            .clone()
+            .unwrap_or_else(|| panic!("expression {} read before evaluation", id.0))
+    }
+
+    fn fl(&self, id: ExprId) -> Vec<f64> {
+        self.get(id).floats().to_vec()
+    }
+
+    fn block(&mut self, block: &Block) {
+        for s in block {
+            match s {
+                Stmt::Eval(id) => {
+                    let v = self.expr(&self.f.exprs[id.index()]);
+                    self.values[id.index()] = Some(v);
+                }
+                Stmt::Store { local, value } => self.locals[local.index()] = self.get(*value),
+                Stmt::If {
+                    cond,
+                    accept,
+                    reject,
+                    ..
+                } => {
+                    if self.get(*cond) == Val::B(true) {
+                        self.block(accept)
+                    } else {
+                        self.block(reject)
+                    }
+                }
+                Stmt::Loop {
+                    counter,
+                    start,
+                    end,
+                    body,
+                    ..
+                } => {
+                    let (Val::I(a), Val::I(b)) = (self.get(*start), self.get(*end)) else {
+                        panic!("loop bounds must be ints")
+                    };
+                    let n = (i64::from(b) - i64::from(a)).clamp(0, 1024);
+                    for k in 0..n {
+                        self.locals[counter.index()] = Val::I((i64::from(a) + k) as i32);
+                        self.block(body);
+                    }
+                }
+            }
+        }
+    }
+
+    fn expr(&self, e: &Expr) -> Val {
+        match &e.kind {
+            ExprKind::Literal(Literal::Bool(b)) => Val::B(*b),
+            ExprKind::Literal(Literal::Int(i)) => Val::I(*i),
+            ExprKind::Literal(Literal::Float(x)) => Val::F(vec![f64::from(*x)]),
+            ExprKind::Arg(n) => Val::F(vec![self.args[*n as usize]]),
+            ExprKind::Param(n) => self.params[*n as usize].clone(),
+            ExprKind::Load(l) => self.locals[l.index()].clone(),
+            ExprKind::Unary(UnaryOp::Neg, a) => match self.get(*a) {
+                Val::I(i) => Val::I(i.wrapping_neg()),
+                Val::F(v) => Val::F(v.iter().map(|x| -x).collect()),
+                Val::B(_) => panic!("neg of bool"),
+            },
+            ExprKind::Unary(UnaryOp::Not, a) => match self.get(*a) {
+                Val::B(b) => Val::B(!b),
+                _ => panic!("not of non-bool"),
+            },
+            ExprKind::Binary(op, a, b) => binary64(*op, self.get(*a), self.get(*b)),
+            ExprKind::Select {
+                cond,
+                accept,
+                reject,
+            } => {
+                if self.get(*cond) == Val::B(true) {
+                    self.get(*accept)
+                } else {
+                    self.get(*reject)
+                }
+            }
+            ExprKind::Splat(s) => Val::F(vec![self.fl(*s)[0]; e.ty.width()]),
+            ExprKind::Compose(parts) => Val::F(parts.iter().map(|p| self.fl(*p)[0]).collect()),
+            ExprKind::Extract(v, k) => Val::F(vec![self.fl(*v)[usize::from(*k)]]),
+            ExprKind::Swizzle(v, idx) => {
+                let v = self.fl(*v);
+                Val::F(idx.iter().map(|i| v[usize::from(*i)]).collect())
+            }
+            ExprKind::Convert(a) => match (self.get(*a), e.ty) {
+                (Val::I(i), Type::Float) => Val::F(vec![f64::from(i)]),
+                (Val::F(v), Type::Int) => Val::I(numeric::float_to_int(v[0] as f32)),
+                (Val::B(b), Type::Int) => Val::I(i32::from(b)),
+                (Val::B(b), Type::Float) => Val::F(vec![f64::from(u8::from(b))]),
+                (v, t) => panic!("bad conversion of {v:?} to {t}"),
+            },
+            ExprKind::Builtin(b, args) => {
+                let vals: Vec<Val> = args.iter().map(|a| self.get(*a)).collect();
+                builtin64(*b, &vals, e.ty)
+            }
+        }
+    }
+}
+
+fn binary64(op: BinaryOp, a: Val, b: Val) -> Val {
+    use BinaryOp as B;
+    match (a, b) {
+        (Val::F(x), Val::F(y)) => match op {
+            B::Add => Val::F(zip(&x, &y, |a, b| a + b)),
+            B::Sub => Val::F(zip(&x, &y, |a, b| a - b)),
+            B::Mul => Val::F(zip(&x, &y, |a, b| a * b)),
+            B::Div => Val::F(zip(&x, &y, |a, b| a / b)),
+            B::Mod => Val::F(zip(&x, &y, |a, b| a - b * (a / b).floor())),
+            B::Eq => Val::B(x[0] == y[0]),
+            B::Ne => Val::B(x[0] != y[0]),
+            B::Lt => Val::B(x[0] < y[0]),
+            B::Le => Val::B(x[0] <= y[0]),
+            B::Gt => Val::B(x[0] > y[0]),
+            B::Ge => Val::B(x[0] >= y[0]),
+            B::And | B::Or => panic!("logic on floats"),
+        },
+        (Val::I(x), Val::I(y)) => match op {
+            B::Add => Val::I(x.wrapping_add(y)),
+            B::Sub => Val::I(x.wrapping_sub(y)),
+            B::Mul => Val::I(x.wrapping_mul(y)),
+            B::Div => Val::I(numeric::int_div(x, y)),
+            B::Mod => Val::I(numeric::int_mod(x, y)),
+            B::Eq => Val::B(x == y),
+            B::Ne => Val::B(x != y),
+            B::Lt => Val::B(x < y),
+            B::Le => Val::B(x <= y),
+            B::Gt => Val::B(x > y),
+            B::Ge => Val::B(x >= y),
+            B::And | B::Or => panic!("logic on ints"),
+        },
+        (Val::B(x), Val::B(y)) => match op {
+            B::Eq => Val::B(x == y),
+            B::Ne => Val::B(x != y),
+            B::And => Val::B(x && y),
+            B::Or => Val::B(x || y),
+            _ => panic!("arithmetic on bools"),
+        },
+        (a, b) => panic!("mismatched operands {a:?} {b:?}"),
+    }
+}
+
+fn builtin64(b: Builtin, args: &[Val], ty: Type) -> Val {
+    use std::f64::consts::PI;
+    if let [Val::I(x), rest @ ..] = args {
+        let ints: Vec<i32> = std::iter::once(*x)
+            .chain(rest.iter().map(|v| match v {
+                Val::I(i) => *i,
+                _ => panic!("mixed int builtin"),
+            }))
+            .collect();
+        return Val::I(match (b, ints.as_slice()) {
+            (Builtin::Abs, [x]) => x.wrapping_abs(),
+            (Builtin::Sign, [x]) => x.signum(),
+            (Builtin::Min, [a, b]) => *if b < a { b } else { a },
+            (Builtin::Max, [a, b]) => *if b > a { b } else { a },
+            (Builtin::Clamp, [x, lo, hi]) => {
+                let m = if lo > x { *lo } else { *x };
+                if *hi < m { *hi } else { m }
+            }
+            _ => panic!("int {b:?}"),
+        });
+    }
+    let f: Vec<&[f64]> = args.iter().map(Val::floats).collect();
+    let map1 = |op: fn(f64) -> f64| Val::F(f[0].iter().map(|x| op(*x)).collect());
+    let map2 = |op: fn(f64, f64) -> f64| Val::F(zip(f[0], f[1], op));
+    let map3 = |op: fn(f64, f64, f64) -> f64| {
+        Val::F(
+            (0..f[0].len())
+                .map(|k| op(f[0][k], f[1][k], f[2][k]))
+                .collect(),
+        )
+    };
+    match b {
+        Builtin::Abs => map1(f64::abs),
+        Builtin::Sign => map1(sign64),
+        Builtin::Floor => map1(f64::floor),
+        Builtin::Ceil => map1(f64::ceil),
+        Builtin::Round => map1(f64::round),
+        Builtin::Trunc => map1(f64::trunc),
+        Builtin::Fract => map1(|x| x - x.floor()),
+        Builtin::Min => map2(min64),
+        Builtin::Max => map2(max64),
+        Builtin::Clamp => map3(|x, lo, hi| min64(max64(x, lo), hi)),
+        Builtin::Saturate => map1(|x| min64(max64(x, 0.0), 1.0)),
+        Builtin::Mix => map3(|a, b, t| a + (b - a) * t),
+        Builtin::Step => map2(|e, x| if x >= e { 1.0 } else { 0.0 }),
+        Builtin::Smoothstep => map3(|e0, e1, x| {
+            let t = min64(max64((x - e0) / (e1 - e0), 0.0), 1.0);
+            t * t * (3.0 - 2.0 * t)
+        }),
+        Builtin::Fma => map3(|a, b, c| a * b + c),
+        Builtin::Sqrt => map1(f64::sqrt),
+        Builtin::InverseSqrt => map1(|x| 1.0 / x.sqrt()),
+        Builtin::Exp => map1(f64::exp),
+        Builtin::Exp2 => map1(f64::exp2),
+        Builtin::Log => map1(f64::ln),
+        Builtin::Log2 => map1(f64::log2),
+        Builtin::Pow => map2(f64::powf),
+        Builtin::Sin => map1(f64::sin),
+        Builtin::Cos => map1(f64::cos),
+        Builtin::Tan => map1(f64::tan),
+        Builtin::Asin => map1(f64::asin),
+        Builtin::Acos => map1(f64::acos),
+        Builtin::Atan => map1(f64::atan),
+        Builtin::Atan2 => map2(f64::atan2),
+        Builtin::Sinh => map1(f64::sinh),
+        Builtin::Cosh => map1(f64::cosh),
+        Builtin::Tanh => map1(f64::tanh),
+        Builtin::Radians => map1(|x| x * (PI / 180.0)),
+        Builtin::Degrees => map1(|x| x * (180.0 / PI)),
+        Builtin::Dot => Val::F(vec![dot64(f[0], f[1])]),
+        Builtin::Length => Val::F(vec![dot64(f[0], f[0]).sqrt()]),
+        Builtin::Distance => {
+            let d = zip(f[0], f[1], |a, b| a - b);
+            Val::F(vec![dot64(&d, &d).sqrt()])
+        }
+        Builtin::Normalize => {
+            if f[0].len() == 1 {
+                return map1(sign64);
+            }
+            let len = dot64(f[0], f[0]).sqrt();
+            Val::F(
+                f[0].iter()
+                    .map(|x| if len > 0.0 { x / len } else { 0.0 })
+                    .collect(),
+            )
+        }
+        Builtin::Cross => {
+            let (a, b) = (f[0], f[1]);
+            Val::F(vec![
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ])
+        }
+        Builtin::Hash | Builtin::Hash2 | Builtin::Hash3 => {
+            let p: Vec<f32> = f[0].iter().map(|x| *x as f32).collect();
+            Val::F(
+                numeric::hash_point(&p, ty.width())
+                    .into_iter()
+                    .map(f64::from)
+                    .collect(),
+            )
+        }
+    }
+}
+
+/// Checks the IR rules the passes must keep: every expression evaluated
+/// exactly once, operands evaluated before and visible, types consistent.
+pub fn check_ir(f: &Function) -> Result<(), String> {
+    let mut checker = Checker {
+        f,
+        evaluated: vec![false; f.exprs.len()],
+        visible: vec![false; f.exprs.len()],
+    };
+    checker.block(&f.body)?;
+    if !checker
+        .visible
+        .get(f.result.index())
+        .copied()
+        .unwrap_or(false)
+    {
+        return Err("result not evaluated at top level".into());
+    }
+    if f.ty(f.result) != f.ret_ty {
+        return Err("result type differs from the return type".into());
+    }
+    Ok(())
+}
+
+struct Checker<'a> {
+    f: &'a Function,
+    evaluated: Vec<bool>,
+    visible: Vec<bool>,
+}
+
+impl Checker<'_> {
+    fn seen(&self, id: ExprId, what: &str) -> Result<Type, String> {
+        if self.visible.get(id.index()).copied().unwrap_or(false) {
+            Ok(self.f.ty(id))
+        } else {
+            Err(format!("{what}: expression {} not visible", id.0))
+        }
+    }
+
+    fn block(&mut self, block: &Block) -> Result<(), String> {
+        let mut introduced = Vec::new();
+        for s in block {
+            match s {
+                Stmt::Eval(id) => {
+                    let e = self
+                        .f
+                        .expr(*id)
+                        .ok_or(format!("expression {} out of range", id.0))?;
+                    if self.evaluated[id.index()] {
+                        return Err(format!("expression {} evaluated twice", id.0));
+                    }
+                    for o in operands(&e.kind) {
+                        self.seen(o, &format!("operand of {}", id.0))?;
+                    }
+                    self.types(e)
+                        .map_err(|m| format!("expression {}: {m}", id.0))?;
+                    self.evaluated[id.index()] = true;
+                    self.visible[id.index()] = true;
+                    introduced.push(*id);
+                }
+                Stmt::Store { local, value } => {
+                    let t = self.seen(*value, "stored value")?;
+                    let l = self.f.local(*local).ok_or("local out of range")?;
+                    if l.ty != t {
+                        return Err(format!("store of {t} into {} local", l.ty));
+                    }
+                }
+                Stmt::If {
+                    cond,
+                    accept,
+                    reject,
+                    ..
+                } => {
+                    if self.seen(*cond, "if condition")? != Type::Bool {
+                        return Err("if condition is not bool".into());
+                    }
+                    self.block(accept)?;
+                    self.block(reject)?;
+                }
+                Stmt::Loop {
+                    counter,
+                    start,
+                    end,
+                    body,
+                    ..
+                } => {
+                    if self.seen(*start, "loop start")? != Type::Int
+                        || self.seen(*end, "loop end")? != Type::Int
+                    {
+                        return Err("loop bounds are not int".into());
+                    }
+                    if self.f.local(*counter).map(|l| l.ty) != Some(Type::Int) {
+                        return Err("loop counter is not an int local".into());
+                    }
+                    self.block(body)?;
+                }
+            }
+        }
+        for id in introduced {
+            self.visible[id.index()] = false;
+        }
+        // Top-level values stay visible for the result check.
+        if std::ptr::eq(block, &self.f.body) {
+            for s in block {
+                if let Stmt::Eval(id) = s {
+                    self.visible[id.index()] = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn types(&self, e: &Expr) -> Result<(), String> {
+        let ty = |id: &ExprId| self.f.ty(*id);
+        match &e.kind {
+            ExprKind::Literal(l) if l.ty() != e.ty => Err("literal type".into()),
+            ExprKind::Binary(op, a, b) => {
+                if ty(a) != ty(b) {
+                    return Err(format!("binary {op:?} on {} and {}", ty(a), ty(b)));
+                }
+                let expected = if op.is_comparison() {
+                    Type::Bool
+                } else {
+                    ty(a)
+                };
+                if op.is_comparison() && ty(a).is_vector() {
+                    return Err("vector comparison".into());
+                }
+                if e.ty != expected {
+                    return Err("binary result type".into());
+                }
+                Ok(())
+            }
+            ExprKind::Unary(_, a) if ty(a) != e.ty => Err("unary type".into()),
+            ExprKind::Select {
+                cond,
+                accept,
+                reject,
+            } => {
+                if ty(cond) != Type::Bool || ty(accept) != e.ty || ty(reject) != e.ty {
+                    Err("select types".into())
+                } else {
+                    Ok(())
+                }
+            }
+            ExprKind::Splat(s) if ty(s) != Type::Float || !e.ty.is_vector() => {
+                Err("splat types".into())
+            }
+            ExprKind::Compose(parts)
+                if parts.len() != e.ty.width()
+                    || !e.ty.is_vector()
+                    || parts.iter().any(|p| ty(p) != Type::Float) =>
+            {
+                Err("compose types".into())
+            }
+            ExprKind::Extract(v, k)
+                if !ty(v).is_vector()
+                    || usize::from(*k) >= ty(v).width()
+                    || e.ty != Type::Float =>
+            {
+                Err("extract types".into())
+            }
+            ExprKind::Swizzle(v, idx)
+                if !ty(v).is_vector()
+                    || idx.iter().any(|i| usize::from(*i) >= ty(v).width())
+                    || Some(e.ty) != Type::float_of_width(idx.len()) =>
+            {
+                Err("swizzle types".into())
+            }
+            ExprKind::Builtin(b, args) => {
+                if args.len() != b.arity() {
+                    return Err("builtin arity".into());
+                }
+                let componentwise = !matches!(
+                    b,
+                    Builtin::Dot
+                        | Builtin::Length
+                        | Builtin::Distance
+                        | Builtin::Normalize
+                        | Builtin::Cross
+                        | Builtin::Hash
+                        | Builtin::Hash2
+                        | Builtin::Hash3
+                );
+                if componentwise && args.iter().any(|a| ty(a) != e.ty) {
+                    return Err(format!("{} operand types", b.name()));
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+}
