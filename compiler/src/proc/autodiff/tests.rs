@@ -878,16 +878,17 @@ fn a_branch_storing_a_constant_resets_the_tangent() {
 fn tangent_names_follow_the_primal() {
     let mut b = IrBuilder::new();
     let u = b.u();
+    let v = b.v();
     let s = b.call(Builtin::Sin, &[u]);
     b.named(s, "wave");
-    let f = b.finish(s);
+    let p = b.mul(s, v);
+    b.named(p, "product");
+    let f = b.finish(p);
     let g = differentiate(&f).unwrap();
-    assert!(
-        g.exprs
-            .iter()
-            .any(|e| e.name.as_deref() == Some("d_u_wave"))
-    );
-    assert!(g.exprs.iter().any(|e| e.name.as_deref() == Some("wave")));
+    let has = |name: &str| g.exprs.iter().any(|e| e.name.as_deref() == Some(name));
+    // A factored tangent names its factor, an explicit pair each direction.
+    assert!(has("wave") && has("d_wave"));
+    assert!(has("d_u_product") && has("d_v_product"));
 }
 
 #[test]
