@@ -1,0 +1,132 @@
+//! End-to-end tests of the `wrinkle` binary: output formats, exit codes,
+//! standard input, and the param checks of `--param`.
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn wrinkle(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    if let Some(text) = stdin {
+        child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
+    } else {
+        drop(child.stdin.take());
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const PRODUCT: &str = "fn height(u: float, v: float) -> float { return u * v; }\n";
+
+#[test]
+fn eval_prints_shortest_round_trip_numbers() {
+    let o = wrinkle(&["eval", "-", "--at", "0.5,0.25", "--at", "-0.3,0.5", "--backend", "interp"], Some(PRODUCT));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), "0.5 0.25 0.125 0.25 0.5\n-0.3 0.5 -0.15 0.5 -0.3\n");
+}
+
+#[test]
+fn eval_json_uses_strings_for_non_finite_numbers() {
+    let src = "fn height(u: float, v: float) -> float { return log(u) + 0.0 * v; }\n";
+    let o = wrinkle(&["eval", "-", "--at", "0,1", "--at", "1,2", "--json"], Some(src));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], r#"{"u":0,"v":1,"height":"-inf","du":0,"dv":0}"#);
+    assert_eq!(lines[1], r#"{"u":1,"v":2,"height":0,"du":1,"dv":0}"#);
+}
+
+#[test]
+fn eval_of_the_ripples_example_matches_f64() {
+    let o = wrinkle(&["eval", "examples/ripples.bump", "--at", "0.3,0.7"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let nums: Vec<f64> = stdout(&o).split_whitespace().map(|x| x.parse().unwrap()).collect();
+    // Computed in f64: F = 0.01 sin(40 d) exp(-3 d), d = |(u,v) - 0.5|.
+    let expect = [0.3, 0.7, -0.004065655097846668, -0.04649441051043576, 0.04649441051477257];
+    for (i, (g, e)) in nums.iter().zip(expect).enumerate() {
+        // F to 1e-6 relative, derivatives to 1e-5 (SPEC asks ~1e-4).
+        let tol = if i < 3 { 1e-6 } else { 1e-5 };
+        assert!((g - e).abs() <= tol * e.abs(), "{g} vs {e}");
+    }
+}
+
+#[test]
+fn params_are_checked_with_clear_messages() {
+    let src = "param freq: float = 4.0 in 1.0..10.0;\nparam off: vec2 = vec2(0.0);\nparam n: int = 2 in 0..8;\nfn height(u: float, v: float) -> float { return sin(u * freq) + off.x * float(n); }\n";
+    let ok = wrinkle(&["eval", "-", "--at", "0.5,0.5", "--param", "freq=2", "--param", "off=1,2", "--param", "n=3"], Some(src));
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let f: f32 = stdout(&ok).split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!((f - (1.0f32.sin() + 3.0)).abs() < 1e-6);
+    for (arg, needle) in [
+        ("freq=20", "outside its range 1..10"),
+        ("freq=nan", "not a finite number"),
+        ("freq=inf", "not a finite number"),
+        ("n=1.5", "is `int`"),
+        ("off=1,2,3", "is `vec2`"),
+        ("frq=2", "unknown param `frq`"),
+        ("frq=2", "valid params: freq: float = 4 in 1..10, off: vec2 = 0,0, n: int = 2 in 0..8"),
+        ("freq", "expected NAME=VALUE"),
+    ] {
+        let o = wrinkle(&["eval", "-", "--at", "0.5,0.5", "--param", arg], Some(src));
+        assert_eq!(o.status.code(), Some(1), "{arg}");
+        assert!(stderr(&o).contains(needle), "{arg}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn check_reports_diagnostics_with_exit_status_one() {
+    let o = wrinkle(&["check", "-"], Some("fn height(u: float, v: float) -> float {\n    return lenght(u);\n}\n"));
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("error: cannot find function `lenght`"), "{err}");
+    assert!(err.contains("--> <stdin>:2:12"), "{err}");
+    assert!(err.contains("did you mean `length`?"), "{err}");
+    let ok = wrinkle(&["check", "examples/ripples.bump"], None);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+}
+
+#[test]
+fn check_json_emits_one_line_per_diagnostic() {
+    let o = wrinkle(&["check", "-", "--format", "json"], Some("fn height(u: float, v: float) -> float {\n    return a + b;\n}\n"));
+    assert_eq!(o.status.code(), Some(1));
+    let out = stdout(&o);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 2, "{out}");
+    assert_eq!(
+        lines[0],
+        r#"{"file":"<stdin>","line":2,"column":12,"end_line":2,"end_column":13,"severity":"error","message":"cannot find `a` in this scope"}"#
+    );
+}
+
+#[test]
+fn check_emit_ir_prints_every_entry_point() {
+    let o = wrinkle(&["check", "examples/ripples.bump", "--emit", "ir"], None);
+    assert!(o.status.success());
+    let ir = stdout(&o);
+    for needle in ["param freq: float", "fn height(", "fn height_grad(", "fn albedo(", "sin "] {
+        assert!(ir.contains(needle), "{needle} missing from:\n{ir}");
+    }
+}
+
+#[test]
+fn missing_files_and_bad_points_are_user_errors() {
+    let o = wrinkle(&["check", "no/such/file.bump"], None);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("cannot read no/such/file.bump"));
+    let o = wrinkle(&["eval", "-", "--at", "0.5"], Some(PRODUCT));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("expected U,V"));
+}
