@@ -107,11 +107,10 @@ pub fn builtin_sigs(name: &str) -> Option<Vec<Sig>> {
 
 /// The cost of passing `arg` for a parameter of type `param`, or `None`.
 pub fn arg_cost(arg: ArgInfo, param: Type, splat: bool) -> Option<u32> {
+    let splat_float = splat && param.is_vector() && arg.ty == Type::Float;
     if arg.ty == param {
         Some(0)
-    } else if param == Type::Float && arg.int_const {
-        Some(1)
-    } else if splat && param.is_vector() && arg.ty == Type::Float {
+    } else if (param == Type::Float && arg.int_const) || splat_float {
         Some(1)
     } else if splat && param.is_vector() && arg.int_const {
         Some(2)

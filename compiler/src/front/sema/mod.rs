@@ -471,7 +471,7 @@ fn check_body(
     let ok = checker.diags.is_empty();
     let calls = std::mem::take(&mut checker.calls);
     diags.append(&mut checker.diags);
-    let tfn = ok.then(|| TFn {
+    let tfn = ok.then_some(TFn {
         vars: checker.vars,
         params,
         body,

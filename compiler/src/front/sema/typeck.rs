@@ -531,9 +531,7 @@ impl<'g> Checker<'g> {
         }
         let cond = self.expect(cond, Type::Bool, "the condition of `?:`");
         let (at, bt) = (a.e.ty, b.e.ty);
-        let ty = if at == bt {
-            at
-        } else if at == Type::Float && b.int_const.is_some() {
+        let ty = if at == bt || (at == Type::Float && b.int_const.is_some()) {
             at
         } else if bt == Type::Float && a.int_const.is_some() {
             bt
