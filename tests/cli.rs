@@ -14,7 +14,8 @@ fn wrinkle(args: &[&str], stdin: Option<&str>) -> Output {
         .spawn()
         .expect("the binary runs");
     if let Some(text) = stdin {
-        child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
+        // The binary may exit before reading (a bad argument): ignore a broken pipe.
+        let _ = child.stdin.take().unwrap().write_all(text.as_bytes());
     } else {
         drop(child.stdin.take());
     }
@@ -33,15 +34,33 @@ const PRODUCT: &str = "fn height(u: float, v: float) -> float { return u * v; }\
 
 #[test]
 fn eval_prints_shortest_round_trip_numbers() {
-    let o = wrinkle(&["eval", "-", "--at", "0.5,0.25", "--at", "-0.3,0.5", "--backend", "interp"], Some(PRODUCT));
+    let o = wrinkle(
+        &[
+            "eval",
+            "-",
+            "--at",
+            "0.5,0.25",
+            "--at",
+            "-0.3,0.5",
+            "--backend",
+            "interp",
+        ],
+        Some(PRODUCT),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(stdout(&o), "0.5 0.25 0.125 0.25 0.5\n-0.3 0.5 -0.15 0.5 -0.3\n");
+    assert_eq!(
+        stdout(&o),
+        "0.5 0.25 0.125 0.25 0.5\n-0.3 0.5 -0.15 0.5 -0.3\n"
+    );
 }
 
 #[test]
 fn eval_json_uses_strings_for_non_finite_numbers() {
     let src = "fn height(u: float, v: float) -> float { return log(u) + 0.0 * v; }\n";
-    let o = wrinkle(&["eval", "-", "--at", "0,1", "--at", "1,2", "--json"], Some(src));
+    let o = wrinkle(
+        &["eval", "-", "--at", "0,1", "--at", "1,2", "--json"],
+        Some(src),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     let lines: Vec<&str> = out.lines().collect();
@@ -53,9 +72,18 @@ fn eval_json_uses_strings_for_non_finite_numbers() {
 fn eval_of_the_ripples_example_matches_f64() {
     let o = wrinkle(&["eval", "examples/ripples.bump", "--at", "0.3,0.7"], None);
     assert!(o.status.success(), "{}", stderr(&o));
-    let nums: Vec<f64> = stdout(&o).split_whitespace().map(|x| x.parse().unwrap()).collect();
+    let nums: Vec<f64> = stdout(&o)
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
     // Computed in f64: F = 0.01 sin(40 d) exp(-3 d), d = |(u,v) - 0.5|.
-    let expect = [0.3, 0.7, -0.004065655097846668, -0.04649441051043576, 0.04649441051477257];
+    let expect = [
+        0.3,
+        0.7,
+        -0.004065655097846668,
+        -0.04649441051043576,
+        0.04649441051477257,
+    ];
     for (i, (g, e)) in nums.iter().zip(expect).enumerate() {
         // F to 1e-6 relative, derivatives to 1e-5 (SPEC asks ~1e-4).
         let tol = if i < 3 { 1e-6 } else { 1e-5 };
@@ -66,9 +94,20 @@ fn eval_of_the_ripples_example_matches_f64() {
 #[test]
 fn params_are_checked_with_clear_messages() {
     let src = "param freq: float = 4.0 in 1.0..10.0;\nparam off: vec2 = vec2(0.0);\nparam n: int = 2 in 0..8;\nfn height(u: float, v: float) -> float { return sin(u * freq) + off.x * float(n); }\n";
-    let ok = wrinkle(&["eval", "-", "--at", "0.5,0.5", "--param", "freq=2", "--param", "off=1,2", "--param", "n=3"], Some(src));
+    let ok = wrinkle(
+        &[
+            "eval", "-", "--at", "0.5,0.5", "--param", "freq=2", "--param", "off=1,2", "--param",
+            "n=3",
+        ],
+        Some(src),
+    );
     assert!(ok.status.success(), "{}", stderr(&ok));
-    let f: f32 = stdout(&ok).split_whitespace().nth(2).unwrap().parse().unwrap();
+    let f: f32 = stdout(&ok)
+        .split_whitespace()
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!((f - (1.0f32.sin() + 3.0)).abs() < 1e-6);
     for (arg, needle) in [
         ("freq=20", "outside its range 1..10"),
@@ -77,7 +116,10 @@ fn params_are_checked_with_clear_messages() {
         ("n=1.5", "is `int`"),
         ("off=1,2,3", "is `vec2`"),
         ("frq=2", "unknown param `frq`"),
-        ("frq=2", "valid params: freq: float = 4 in 1..10, off: vec2 = 0,0, n: int = 2 in 0..8"),
+        (
+            "frq=2",
+            "valid params: freq: float = 4 in 1..10, off: vec2 = 0,0, n: int = 2 in 0..8",
+        ),
         ("freq", "expected NAME=VALUE"),
     ] {
         let o = wrinkle(&["eval", "-", "--at", "0.5,0.5", "--param", arg], Some(src));
@@ -88,10 +130,16 @@ fn params_are_checked_with_clear_messages() {
 
 #[test]
 fn check_reports_diagnostics_with_exit_status_one() {
-    let o = wrinkle(&["check", "-"], Some("fn height(u: float, v: float) -> float {\n    return lenght(u);\n}\n"));
+    let o = wrinkle(
+        &["check", "-"],
+        Some("fn height(u: float, v: float) -> float {\n    return lenght(u);\n}\n"),
+    );
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
-    assert!(err.contains("error: cannot find function `lenght`"), "{err}");
+    assert!(
+        err.contains("error: cannot find function `lenght`"),
+        "{err}"
+    );
     assert!(err.contains("--> <stdin>:2:12"), "{err}");
     assert!(err.contains("did you mean `length`?"), "{err}");
     let ok = wrinkle(&["check", "examples/ripples.bump"], None);
@@ -100,7 +148,10 @@ fn check_reports_diagnostics_with_exit_status_one() {
 
 #[test]
 fn check_json_emits_one_line_per_diagnostic() {
-    let o = wrinkle(&["check", "-", "--format", "json"], Some("fn height(u: float, v: float) -> float {\n    return a + b;\n}\n"));
+    let o = wrinkle(
+        &["check", "-", "--format", "json"],
+        Some("fn height(u: float, v: float) -> float {\n    return a + b;\n}\n"),
+    );
     assert_eq!(o.status.code(), Some(1));
     let out = stdout(&o);
     let lines: Vec<&str> = out.lines().collect();
@@ -116,7 +167,13 @@ fn check_emit_ir_prints_every_entry_point() {
     let o = wrinkle(&["check", "examples/ripples.bump", "--emit", "ir"], None);
     assert!(o.status.success());
     let ir = stdout(&o);
-    for needle in ["param freq: float", "fn height(", "fn height_grad(", "fn albedo(", "sin "] {
+    for needle in [
+        "param freq: float",
+        "fn height(",
+        "fn height_grad(",
+        "fn albedo(",
+        "sin ",
+    ] {
         assert!(ir.contains(needle), "{needle} missing from:\n{ir}");
     }
 }

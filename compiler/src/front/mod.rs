@@ -7,7 +7,14 @@ pub mod sema;
 // The generated tables assert their own internal invariants with `panic!`;
 // those are lalrpop's, unreachable from any input, so the lints are lifted here only.
 lalrpop_util::lalrpop_mod!(
-    #[allow(clippy::all, clippy::pedantic, clippy::unwrap_used, clippy::expect_used, clippy::panic, unused)]
+    #[allow(
+        clippy::all,
+        clippy::pedantic,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        unused
+    )]
     grammar,
     "/front/grammar.rs"
 );
