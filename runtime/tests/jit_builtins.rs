@@ -231,9 +231,11 @@ fn pow_integer_exponents_and_positive_bases() {
     }
 }
 
-/// Special operands of pow and atan2 (C99 semantics), exactly.
+/// Special operands (zeros, infinities, NaN, subnormals, huge values) of
+/// every float builtin, binary ones over all pairs (C99 semantics for pow
+/// and atan2); the sign of zero results must match too.
 #[test]
-fn pow_and_atan2_special_values() {
+fn special_values() {
     let specials = [
         0.0f32,
         -0.0,
@@ -262,18 +264,37 @@ fn pow_and_atan2_special_values() {
             v.push(b);
         }
     }
-    for b in [Builtin::Pow, Builtin::Atan2] {
+    let float_builtins: Vec<Builtin> = Builtin::ALL
+        .iter()
+        .copied()
+        .filter(|&b| componentwise(b) && b.arity() <= 2)
+        .collect();
+    for b in float_builtins {
         let mut f = FnBuilder::entry("height", Type::Float);
         let x = f.u();
         let y = f.v();
-        let r = f.call(b, &[x, y]);
+        let args = if b.arity() == 2 { vec![x, y] } else { vec![x] };
+        let r = f.call(b, &args);
         let m = module(f.finish(r), vec![]);
         for jit in compile(&m) {
             let mut out = vec![0.0; u.len()];
             jit.eval_height(&ParamValues { values: vec![] }, &u, &v, &mut out)
                 .unwrap();
+            let reference_values = interp(&m.height, &ParamValues { values: vec![] }, &u, &v);
             for i in 0..u.len() {
-                let want = reference(b, &[u[i], v[i]]);
+                let trig = matches!(b, Builtin::Sin | Builtin::Cos | Builtin::Tan);
+                if trig && u[i].abs() > 1e6 {
+                    // Documented: trig reduction is exact only below ~1.6e6.
+                    continue;
+                }
+                let want = reference(b, &[u[i], v[i]][..b.arity()]);
+                let from_interp = reference_values[i][0];
+                assert!(
+                    want.to_bits() == from_interp.to_bits()
+                        || (want.is_nan() && from_interp.is_nan()),
+                    "{}: this test's reference {want:e} vs interpreter {from_interp:e}",
+                    b.name()
+                );
                 let same_zero_sign = want != 0.0 || out[i].to_bits() == want.to_bits();
                 assert!(
                     close(out[i], want) && same_zero_sign,

@@ -29,6 +29,7 @@ pub(super) const ABS_MASK: u32 = 0x7fff_ffff;
 enum ConstKey {
     F32(u32),
     I32(i32),
+    I64(i64),
     F64(u64),
 }
 
@@ -80,6 +81,10 @@ impl<'a> Emit<'a> {
                 let s = self.b.ins().iconst(types::I32, i64::from(c));
                 self.b.ins().splat(I32X4, s)
             }
+            ConstKey::I64(c) => {
+                let s = self.b.ins().iconst(types::I64, c);
+                self.b.ins().splat(types::I64X2, s)
+            }
             ConstKey::F64(bits) => {
                 let s = self.b.ins().f64const(Ieee64::with_bits(bits));
                 self.b.ins().splat(F64X2, s)
@@ -105,6 +110,11 @@ impl<'a> Emit<'a> {
     /// `i32x4` splat of the bit pattern `c`.
     pub(super) fn u(&mut self, c: u32) -> Value {
         self.i(c as i32)
+    }
+
+    /// `i64x2` splat of `c`.
+    pub(super) fn splat_i64(&mut self, c: i64) -> Value {
+        self.splat_const(ConstKey::I64(c))
     }
 
     /// `f64x2` splat of `c`.
@@ -213,11 +223,6 @@ impl<'a> Emit<'a> {
     pub(super) fn sign_of(&mut self, x: Value) -> Value {
         let m = self.fbits(SIGN_BIT);
         self.b.ins().band(x, m)
-    }
-
-    /// `mag` with its sign bit xored by `sign` (a float holding only a sign bit).
-    pub(super) fn xor_sign(&mut self, mag: Value, sign: Value) -> Value {
-        self.b.ins().bxor(mag, sign)
     }
 
     // ---- comparisons and selection -----------------------------------------
@@ -343,6 +348,10 @@ fn splat_key(cursor: &mut FuncCursor<'_>, key: ConstKey) -> Value {
         ConstKey::I32(c) => {
             let s = cursor.ins().iconst(types::I32, i64::from(c));
             cursor.ins().splat(I32X4, s)
+        }
+        ConstKey::I64(c) => {
+            let s = cursor.ins().iconst(types::I64, c);
+            cursor.ins().splat(types::I64X2, s)
         }
         ConstKey::F64(bits) => {
             let s = cursor.ins().f64const(Ieee64::with_bits(bits));

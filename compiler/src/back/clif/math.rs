@@ -1,24 +1,26 @@
 //! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
 //!
-//! The kernels are the classic Cephes single-precision ones (Moshier; the
+//! Most kernels are the classic Cephes single-precision ones (Moshier; the
 //! coefficients below are Cephes' published values, written in their
-//! shortest f32 form):
-//! Cody–Waite range reduction followed by a short minimax polynomial, with
-//! lanes combined by masks instead of branches. `pow` needs more precision
-//! in `y·log2|x|` than f32 offers, so that product is formed in `f64x2`
-//! halves. Special values (±0, ±inf, NaN, out-of-domain) follow C / Rust
-//! `f32` semantics, checked lane by lane with compare + select.
+//! shortest f32 form): Cody–Waite range reduction followed by a short
+//! minimax polynomial, with lanes combined by masks instead of branches.
+//! Two need more than f32: `pow` forms `y·log2|x|` in `f64x2` halves, and
+//! `sin`/`cos` run entirely in `f64x2` and round once, because every noise
+//! gradient is `(cos a, sin a)` and domain-warped noise amplifies any ulp
+//! difference from the interpreter's libm. Special values (±0, ±inf, NaN,
+//! out-of-domain) follow C / Rust `f32` semantics, checked lane by lane with
+//! compare + select.
 //!
-//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): a few
-//! ulp everywhere; `sin/cos/tan` reduce exactly for `|x| < ~1.6e6` (the
-//! multiples of π/2 are split into 4-bit pieces so `k·piece` is exact).
+//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`):
+//! `sin`/`cos` ≤ 0.5 ulp (exact reduction for |x| < 2^32), the rest ≤ 2.5 ulp
+//! (`atan2` ≤ 3.1); `tan` reduces exactly for |x| < ~1.6e6 (multiples of
+//! π/2 split into 4-bit f32 pieces so `k·piece` is exact).
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{InstBuilder, Value, types};
 
-use super::emit::{Emit, F32X4, I32X4};
+use super::emit::{Emit, F32X4, F64X2, I32X4};
 
-const FRAC_1_PI: f32 = std::f32::consts::FRAC_1_PI;
 const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
 const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
 const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
@@ -43,14 +45,23 @@ const PIO2_PIECES: [u32; 6] = [
 const LN2_HI: f32 = f32::from_bits(0x3f31_8000);
 const LN2_LO: f32 = -2.1219444e-4;
 
-/// sin(r) = r + r³·P(r²) on [-π/2, π/2] (Chebyshev fit of
-/// (sin(√z)/√z - 1)/z on z ∈ [0, π²/4], rounded to f32).
-const SIN_COEFFS: [f32; 5] = [
-    -2.408019e-8,
-    2.7536464e-6,
-    -1.9841087e-4,
-    0.008333333,
-    -0.16666667,
+/// π/2 in f64 pieces of 20 significant bits (so `n·piece` is exact for
+/// |n| < 2^33) and a full-precision tail.
+const PIO2_PIECES_WIDE: [u64; 3] = [
+    0x3ff9_21fa_0000_0000,
+    0x3eb5_4442_0000_0000,
+    0x3d6a_308d_3131_98a3,
+];
+
+/// sin(r) = r + r³·P(r²) on [-π/2, π/2] in f64: a Chebyshev fit of
+/// (sin(√z)/√z - 1)/z on z ∈ [0, π²/4], relative error ≈ 7e-11 (a
+/// thousandth of an f32 ulp, so rounding to f32 is almost always correct).
+const SIN_COEFFS_WIDE: [f64; 5] = [
+    -2.4080190432969638e-8,
+    2.75364635625748e-6,
+    -1.98410865614788e-4,
+    0.008333332768753579,
+    -0.16666666663881236,
 ];
 const TAN_COEFFS: [f32; 6] = [
     0.009385402,
@@ -91,6 +102,13 @@ const TANH_COEFFS: [f32; 5] = [
 ];
 
 impl Emit<'_> {
+    /// `y | sign(x)`: odd kernels `x + x·z·P` return +0 for x = -0; their
+    /// result otherwise already has x's sign.
+    fn keep_zero_sign(&mut self, y: Value, x: Value) -> Value {
+        let sign = self.sign_of(x);
+        self.b.ins().bor(y, sign)
+    }
+
     /// `x = k·π/2 + r` with |r| ≤ π/4 (plus rounding); returns `(r, k)` (for tan).
     fn reduce_pio2(&mut self, x: Value) -> (Value, Value) {
         let y = self.mul_k(x, FRAC_2_PI);
@@ -110,42 +128,79 @@ impl Emit<'_> {
         r
     }
 
-    /// sin on [-π/2, π/2]: `r + r³·P(r²)`, a near-minimax fit (≤ 2.1 ulp
-    /// in f32 arithmetic, one polynomial instead of Cephes' sin/cos pair).
-    fn sin_kernel(&mut self, r: Value) -> Value {
-        let z = self.mul(r, r);
-        let p = self.poly(z, &SIN_COEFFS);
-        let rz = self.mul(r, z);
-        self.madd(rz, p, r)
+    /// `sin(x)` (or `cos(x)`), computed in `f64x2` halves and rounded once
+    /// to f32, so results are correctly rounded in all but a vanishing
+    /// fraction of cases. Noise gradients are `(cos a, sin a)`, and
+    /// domain-warped noise amplifies any ulp difference from the
+    /// interpreter's libm far beyond the tolerance, so these two are worth
+    /// the extra precision.
+    ///
+    /// sin: `x = m·π + r`, `sin(x) = (-1)^m sin(r)`; cos: `x = (2m+1)·π/2 + r`,
+    /// `cos(x) = (-1)^(m+1) sin(r)`; |r| ≤ π/2. The reduction is exact for
+    /// |x| < 2^32 (π/2 in 20-bit pieces).
+    fn sin_cos_wide(&mut self, x: Value, cos: bool) -> Value {
+        // Beyond 2^32 the reduction is no longer exact; clamping keeps the
+        // reduced argument small so results stay in [-1, 1] (NaN stays NaN,
+        // infinities are patched to NaN at the end).
+        let x_in = x;
+        let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
+        let mut halves = [x; 2];
+        for (half, high) in [false, true].into_iter().enumerate() {
+            let xd = self.promote_half(x, high);
+            let inv_pi = self.d(std::f64::consts::FRAC_1_PI);
+            let mut y = self.b.ins().fmul(xd, inv_pi);
+            if cos {
+                let h = self.d(0.5);
+                y = self.b.ins().fsub(y, h);
+            }
+            // Round to an integer m by the 1.5·2^52 trick: the low mantissa
+            // bit of `t` is then m's parity.
+            let magic = self.d(6_755_399_441_055_744.0);
+            let t = self.b.ins().fadd(y, magic);
+            let m = self.b.ins().fsub(t, magic);
+            let mut n = self.b.ins().fadd(m, m);
+            if cos {
+                let one = self.d(1.0);
+                n = self.b.ins().fadd(n, one);
+            }
+            let mut r = xd;
+            for bits in PIO2_PIECES_WIDE {
+                let piece = self.d(f64::from_bits(bits));
+                let p = self.b.ins().fmul(n, piece);
+                r = self.b.ins().fsub(r, p);
+            }
+            let z = self.b.ins().fmul(r, r);
+            let mut p = self.d(SIN_COEFFS_WIDE[0]);
+            for &c in &SIN_COEFFS_WIDE[1..] {
+                let c = self.d(c);
+                p = self.madd(p, z, c);
+            }
+            // r·(1 + z·P) rather than r + r·z·P keeps the sign of r = -0.
+            let one = self.d(1.0);
+            let q = self.madd(z, p, one);
+            let s = self.b.ins().fmul(r, q);
+            // (-1)^m for sin, (-1)^(m+1) for cos: m's parity into the sign bit.
+            let ti = self.cast_lanes(types::I64X2, t);
+            let shift = self.scalar_i32(63);
+            let mut sign = self.b.ins().ishl(ti, shift);
+            if cos {
+                let flip = self.splat_i64(i64::MIN);
+                sign = self.b.ins().bxor(sign, flip);
+            }
+            let sign = self.cast_lanes(F64X2, sign);
+            halves[half] = self.b.ins().bxor(s, sign);
+        }
+        let r = self.demote_pair(halves[0], halves[1]);
+        let inf = self.is_inf(x_in);
+        self.sel_k(inf, f32::NAN, r)
     }
 
-    /// `sin(x)`: `x = m·π + r`, `sin(x) = (-1)^m · sin(r)`.
     pub(super) fn sin(&mut self, x: Value) -> Value {
-        let y = self.mul_k(x, FRAC_1_PI);
-        let (mf, m) = self.round_magic(y);
-        let nf = self.add(mf, mf);
-        let r = self.minus_pio2_multiple(x, nf);
-        let s = self.sin_kernel(r);
-        // The low bit of m becomes the sign bit.
-        let sign = self.ishl(m, 31);
-        let sign = self.as_f(sign);
-        self.xor_sign(s, sign)
+        self.sin_cos_wide(x, false)
     }
 
-    /// `cos(x)`: `x = (2m+1)·π/2 + r`, `cos(x) = (-1)^(m+1) · sin(r)`.
     pub(super) fn cos(&mut self, x: Value) -> Value {
-        let y = self.mul_k(x, FRAC_1_PI);
-        let y = self.add_k(y, -0.5);
-        let (mf, m) = self.round_magic(y);
-        let twice = self.add(mf, mf);
-        let nf = self.add_k(twice, 1.0);
-        let r = self.minus_pio2_multiple(x, nf);
-        let s = self.sin_kernel(r);
-        let one = self.i(1);
-        let m1 = self.b.ins().iadd(m, one);
-        let sign = self.ishl(m1, 31);
-        let sign = self.as_f(sign);
-        self.xor_sign(s, sign)
+        self.sin_cos_wide(x, true)
     }
 
     pub(super) fn tan(&mut self, x: Value) -> Value {
@@ -154,6 +209,7 @@ impl Emit<'_> {
         let p = self.poly(z, &TAN_COEFFS);
         let rz = self.mul(r, z);
         let t = self.madd(rz, p, r);
+        let t = self.keep_zero_sign(t, r);
         let minus_one = self.f(-1.0);
         let cot = self.div(minus_one, t);
         let one = self.i(1);
@@ -557,6 +613,7 @@ impl Emit<'_> {
         let p = self.poly(z, &SINH_COEFFS);
         let xz = self.mul(x, z);
         let s_small = self.madd(xz, p, x);
+        let s_small = self.keep_zero_sign(s_small, x);
         let (e, scale) = self.half_exp_abs(x);
         let half = self.f(0.5);
         let inv = self.div(half, e);
@@ -581,6 +638,7 @@ impl Emit<'_> {
         let p = self.poly(z, &TANH_COEFFS);
         let xz = self.mul(x, z);
         let t_small = self.madd(xz, p, x);
+        let t_small = self.keep_zero_sign(t_small, x);
         let two_a = self.add(a, a);
         let e = self.exp(two_a);
         let ep1 = self.add_k(e, 1.0);
