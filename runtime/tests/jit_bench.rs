@@ -117,7 +117,7 @@ fn sin_throughput() {
 #[test]
 #[ignore]
 fn compile_time_per_instruction() {
-    for terms in [8, 64, 512] {
+    for terms in [8, 64, 512, 4096] {
         let mut f = FnBuilder::entry("height", Type::Float);
         let u = f.u();
         let v = f.v();
@@ -144,6 +144,55 @@ fn compile_time_per_instruction() {
             "{exprs} IR exprs: height compiled in {:.2} ms ({:.1} µs per IR expr)",
             t.as_secs_f64() * 1e3,
             t.as_secs_f64() * 1e6 / exprs as f64
+        );
+    }
+}
+
+/// The examples: JIT grid throughput (all threads) vs the interpreter.
+#[test]
+#[ignore]
+fn example_throughput() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    for path in files {
+        let src = std::fs::read_to_string(&path).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let m = wrinkle_compiler::compile(&src, &name).unwrap().module;
+        let jit = JitShader::compile(&m).unwrap();
+        let params = ParamValues::defaults(&m);
+        let (w, h) = (256, 256);
+        let (mut f, mut du, mut dv) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
+        let t = Instant::now();
+        jit.eval_grad_grid(&params, w, h, &mut f, &mut du, &mut dv)
+            .unwrap();
+        let jit_s = t.elapsed().as_secs_f64();
+        let mut it = wrinkle_compiler::interp::Interpreter::new(&m.height_grad, &params).unwrap();
+        let t = Instant::now();
+        let samples = 2000;
+        for i in 0..samples {
+            let u = (i % 256) as f32 / 256.0;
+            let v = (i / 256) as f32 / 256.0;
+            let r = it
+                .eval(&[
+                    wrinkle_compiler::interp::Value::Float(u),
+                    wrinkle_compiler::interp::Value::Float(v),
+                ])
+                .unwrap();
+            black_box(r);
+        }
+        let interp_s = t.elapsed().as_secs_f64() / samples as f64 * (w * h) as f64;
+        eprintln!(
+            "{name}: height_grad {w}x{h}: JIT {:.1} ms ({:.2} M points/s, {} threads), interpreter ~{:.0} ms one thread; compile {:.1} ms",
+            jit_s * 1e3,
+            (w * h) as f64 / jit_s / 1e6,
+            rayon::current_num_threads(),
+            interp_s * 1e3,
+            jit.compile_time().total.as_secs_f64() * 1e3
         );
     }
 }
