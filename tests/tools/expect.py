@@ -92,7 +92,9 @@ def self_check(prog, case, params, d):
     u, v = f32(case.u), f32(case.v)
     for name, along_u, got in (("F_u", True, d.du), ("F_v", False, d.dv)):
         fd = central(prog.func, u, v, params, along_u)
-        if not math.isfinite(got) or abs(fd - got) > 1e-5 * max(1.0, abs(got)):
+        # f64 rounding of F, amplified by 1/(2h), for large F.
+        noise = 1e-9 * abs(d.v)
+        if not math.isfinite(got) or abs(fd - got) > 1e-5 * max(1.0, abs(got)) + noise:
             problems.append(f"{prog.name}: {case.u},{case.v} {case.params}: dual {name}={got} vs central {fd}")
     return problems
 

@@ -6,7 +6,7 @@ of floor/step/... by much more than the driver's finite-difference step, and
 kinks are listed separately (flagged `kink`).
 """
 
-from registry import Case, cases, picks, program
+from registry import Case, cases, mark_bug, picks, program
 from wref import *  # noqa: F401,F403
 
 # Generic points: away from integers and halves after the programs' scalings.
@@ -98,3 +98,365 @@ def builtins_minmax(u, v, P):
 
 
 picks(builtins_minmax, [(k, PTS) for k in range(9)])
+
+
+# ---------------------------------------------------------------- builtins_powers
+
+
+@program("builtins_powers.bump", {"pick": 0})
+def builtins_powers(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    x = 4.0 * u - 2.0
+    q3 = vec(u + 1.0, v + 0.5, u * v + 2.0)
+    q4 = vec(q3, u * u + 0.25)
+    s3 = vec(0.5 * x, 0.3 * v - 0.2, u - v)
+    if pick == 0:
+        return sqrt(q3[0]) + weigh(sqrt(q3)) + weigh(sqrt(q4)) + weigh(sqrt(q3.sw("yz")))
+    if pick == 1:
+        return inversesqrt(q3[0]) + weigh(inversesqrt(q3)) + weigh(inversesqrt(q4)) + weigh(inversesqrt(q3.sw("zx")))
+    if pick == 2:
+        return exp(x) + weigh(exp(s3)) + weigh(exp(q4 * 0.5)) + weigh(exp(s3.sw("xy")))
+    if pick == 3:
+        return exp2(x) + weigh(exp2(s3)) + weigh(exp2(q4 * 0.5)) + weigh(exp2(s3.sw("zy")))
+    if pick == 4:
+        return log(q3[0]) + weigh(log(q3)) + weigh(log(q4)) + weigh(log(q3.sw("xy")))
+    if pick == 5:
+        return log2(q3[0]) + weigh(log2(q3)) + weigh(log2(q4)) + weigh(log2(q3.sw("yx")))
+    if pick == 6:
+        return (pow_(q3[0], 2.5) + weigh(pow_(q3, 2.0)) + weigh(pow_(q3, q3.sw("yzx"))) + weigh(pow_(2.0, s3))
+                + pow_(q3[1], -1.5) + weigh(pow_(q4, vec(0.5, 1.5, -0.5, 3.0))))
+    return (pow_(x, 3.0) + pow_(x, 2.0) + pow_(-2.0, 3.0) + pow_(q3[0], 0.0) + pow_(x, 0.0) + pow_(x, -1.0)
+            + weigh(pow_(s3, 3.0)) + weigh(pow_(vec(-2.0, -3.0), vec(2.0, -2.0))))
+
+
+picks(builtins_powers, [(k, PTS) for k in range(8)])
+
+
+# ---------------------------------------------------------------- builtins_trig
+
+
+@program("builtins_trig.bump", {"pick": 0})
+def builtins_trig(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    x = 4.0 * u - 2.0
+    t3 = vec(0.9 * u - 0.3, 0.5 * v - 0.4, 0.3 * u * v)
+    t4 = vec(t3, 0.7 * u - 0.2 * v)
+    uv2 = vec(u, v)
+    if pick == 0:
+        return sin(x) + weigh(sin(t3 * 5.0)) + weigh(sin(t4)) + weigh(sin(uv2 * 9.0))
+    if pick == 1:
+        return cos(x) + weigh(cos(t3 * 5.0)) + weigh(cos(t4)) + weigh(cos(uv2 * 9.0))
+    if pick == 2:
+        return tan(0.5 * x) + weigh(tan(t3)) + weigh(tan(t4 * 1.5)) + weigh(tan(t3.sw("zy")))
+    if pick == 3:
+        return asin(t3[0]) + weigh(asin(t3)) + weigh(asin(t4)) + weigh(asin(t3.sw("yx")))
+    if pick == 4:
+        return acos(t3[0]) + weigh(acos(t3)) + weigh(acos(t4)) + weigh(acos(t3.sw("xz")))
+    if pick == 5:
+        return atan(x) + weigh(atan(t3 * 4.0)) + weigh(atan(t4)) + weigh(atan(vec(x, 3.0 * v)))
+    if pick == 6:
+        return (atan2(v - 0.5, u - 0.5) + atan2(x, -1.5) + weigh(atan2(t3, t3.sw("yzx") + 0.05))
+                + weigh(atan2(t4, vec(-0.5, 0.5, -1.0, 2.0))) + weigh(atan2(vec(-1.0, 1.0), t3.sw("xy") - 0.9)))
+    if pick == 7:
+        return sinh(x) + weigh(sinh(t3 * 3.0)) + weigh(sinh(t4)) + weigh(sinh(uv2))
+    if pick == 8:
+        return cosh(x) + weigh(cosh(t3 * 3.0)) + weigh(cosh(t4)) + weigh(cosh(uv2))
+    if pick == 9:
+        return tanh(x) + weigh(tanh(t3 * 3.0)) + weigh(tanh(t4)) + weigh(tanh(uv2))
+    if pick == 10:
+        return radians(x * 90.0) + weigh(radians(t3 * 180.0)) + weigh(radians(t4)) + radians(180.0)
+    return degrees(x) + weigh(degrees(t3)) + weigh(degrees(t4)) + degrees(const(3.14159265))
+
+
+picks(builtins_trig, [(k, PTS) for k in range(12)])
+
+
+# ---------------------------------------------------------------- builtins_geometry
+
+
+@program("builtins_geometry.bump", {"pick": 0})
+def builtins_geometry(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    x = 4.0 * u - 2.0
+    a2 = vec(u, v) - 0.5
+    b2 = vec(v * v, 1.0 - u)
+    a3 = vec(a2, u * v - 0.1)
+    b3 = vec(0.3 - v, 2.0 * u, 0.5)
+    a4 = vec(a3, sin(2.0 * u))
+    b4 = vec(b3.sw("zxy"), v - 0.25)
+    if pick == 0:
+        return dot(x, v) + dot(a2, b2) + 2.0 * dot(a3, b3) + 5.0 * dot(a4, b4) + dot(a3, vec(1.0, 2.0, 3.0))
+    if pick == 1:
+        return length(x) + length(a2) + 2.0 * length(a3) + 5.0 * length(a4) + length(vec(3.0, 4.0, 12.0))
+    if pick == 2:
+        return (distance(x, v) + distance(a2, b2) + 2.0 * distance(a3, b3) + 5.0 * distance(a4, b4)
+                + distance(vec(1.0, 2.0), vec(4.0, 6.0)))
+    if pick == 3:
+        return (normalize(x) + weigh(normalize(a2)) + weigh(normalize(a3)) + weigh(normalize(a4))
+                + weigh(normalize(b3 - a3)) + normalize(-3.5) + u)
+    return weigh(cross(a3, b3)) + weigh(cross(b3, a3)) * 0.5 + weigh(cross(vec(1.0, 0.0, 0.0), vec(0.0, 1.0, 0.0)))
+
+
+picks(builtins_geometry, [(k, PTS) for k in range(5)])
+
+
+# ---------------------------------------------------------------- builtins_hash
+
+
+@program("builtins_hash.bump", {"pick": 0, "scale": 7.3})
+def builtins_hash(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    p = vec(u, v) * P["scale"] - 3.1
+    q = vec(p, u * 2.7 - v * 11.3)
+    if pick == 0:
+        return hash_(p[0]) + 3.0 * hash_(p) + 7.0 * hash_(q) + 0.125 * u
+    if pick == 1:
+        return weigh(hash2(p[1])) + 10.0 * weigh(hash2(p)) + 100.0 * weigh(hash2(q)) + 0.125 * u
+    if pick == 2:
+        return weigh(hash3(q[2])) + 10.0 * weigh(hash3(p)) + 100.0 * weigh(hash3(q)) + 0.125 * u
+    return (hash_(vec(1.0e6, -3.0e6)) + 3.0 * hash_(vec(-1.0, 0.0, 1.0)) + 7.0 * hash_(-0.5)
+            + weigh(hash3(vec(123456.0, -654321.0))) + 0.125 * u)
+
+
+picks(builtins_hash, [(k, PTS) for k in range(4)])
+cases(builtins_hash, (0.3137, 0.7261, {"pick": 0, "scale": 23.9}), (0.8213, 0.2119, {"pick": 2, "scale": 41.3}))
+
+
+# ---------------------------------------------------------------- operators
+
+
+@program("operators.bump", {"pick": 0})
+def operators(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    a = 4.0 * u - 2.0
+    b = 3.0 * v - 1.5
+    p = vec(a, b, u * v)
+    q = vec(b, 0.5, a - b)
+    if pick == 0:
+        return (a + b * u - v / (b + 3.0) - a * b / (1.0 + u * u) + -a - -b + 2.0 - 1.0 - 0.5
+                + a / 2.0 / (u + 3.0) + a * 2.0 * v - lift(8.0) / 4.0 / 2.0)
+    if pick == 1:
+        r = (p + q * 2.0 - 1.0 + 0.5 * p - q / 4.0 + (1.0 - p) * u + p / (q * q + 1.0)
+             + 2.0 / (p * p + 1.0) - -q + p * q)
+        return r[0] + 3.0 * r[1] + 7.0 * r[2]
+    if pick == 2:
+        m = a % 0.7 + -a % 0.7 + a % -0.7 + b % (u + 2.0) + a * 2.0 % 0.7
+        mv = p % 0.3 + (q + 5.0) % vec(0.4, -0.9, 1.3) + 2.0 % (q * q + 1.5)
+        return m + mv[0] + 3.0 * mv[1] + 7.0 * mv[2]
+    if pick == 3:
+        lt, le, gt, ge = a < b, a <= b, a > b, a >= b
+        s = 0.0
+        s += 1.0 if lt else 0.0
+        s += 2.0 if le else 0.0
+        s += 4.0 if gt else 0.0
+        s += 8.0 if ge else 0.0
+        s += 16.0 if (a.eq(a) and a.ne(b)) else 0.0
+        s += 32.0 if (lt or gt) else 0.0
+        s += 64.0 if not lt else 0.0
+        s += 128.0 if lt == le else 0.0
+        s += 256.0 if lt != gt else 0.0
+        s += 512.0 if (True or (False and False)) else 0.0
+        s += 1024.0 if ((True or False) and False) else 0.0
+        s += 2048.0 if ((not (lt and gt)) or False) else 0.0
+        s += 4096.0 if ((a - 1.0 < b * 2.0) == True) else 0.0  # noqa: E712
+        s = D(s)
+        return s + u * s
+    n = -p
+    return n[0] + 3.0 * n[1] + 7.0 * n[2] - -u
+
+
+picks(operators, [(k, PTS) for k in range(5)])
+
+
+# ---------------------------------------------------------------- nonfinite
+
+
+@program("nonfinite.bump", {"pick": 0})
+def nonfinite(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    k = [INF, -INF, NAN, NAN, -INF, NAN, NAN, INF, INF, NAN][pick]
+    # Every constant is constant: tangent 0 whatever its value.
+    return (v if pick in (1, 5, 7, 9) else u) + k
+
+
+picks(nonfinite, [(k, [A]) for k in range(10)])
+
+
+# ---------------------------------------------------------------- int_literals
+
+
+@program("int_literals.bump", {"pick": 0})
+def int_literals(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+
+    def twice(x):
+        return 2 * lift(x)
+
+    def scaled(p, k):
+        return p * k
+
+    if pick == 0:
+        p = vec(u, v) * 3 + 1 - 2 * vec(v, u) / 4
+        return u * 2 + 1 - 3 / (u + 2) + p[0] + 5 * p[1] + 3 * v - -2 * u + u * 5
+    if pick == 1:
+        s = 0.0
+        s += 1.0 if u < 1 else 0.0
+        s += 2.0 if 0 > v.v else 0.0
+        s += 4.0 if u >= -1 else 0.0
+        s += 8.0 if v.ne(0) else 0.0
+        s += 16.0 if 2 <= (u * 10).v else 0.0
+        return D(s) * (u + v)
+    if pick == 2:
+        c = clamp(vec(u, v) * 4 - 1, 0, 1)
+        return (pow_(u + 1, 2) + clamp(u * 3, 0, 1) + mix(0, 1, v) + max_(u, 0) + atan2(1, u + 2)
+                + smoothstep(0, 1, v) + step(1, v + 0.5) + twice(3) + c[0] + 3 * c[1] + min_(v, 1) + mod(u, 1)
+                + dot(scaled(vec(1, 2), 3), vec(u, v)))
+    if pick == 3:
+        a = vec(1, 2, u)
+        b = splat(0, 2)
+        c = vec(u, 1, -2, 3)
+        d = vec(vec(4, v), 5)
+        return (a[0] + 3 * a[1] + 7 * a[2] + b[0] + b[1] + c[0] + 3 * c[1] + 7 * c[2] + 13 * c[3]
+                + d[0] + d[1] * 3 + d[2] * 7)
+    if pick == 4:
+        x = lift(1)
+        y = lift(-2)
+        y = y + 3
+        y = y * 2
+        z = lift(3)
+        z = z - 1
+        z = z / 4
+        w = vec(u, v)
+        w = w.set(0, 2)
+        w = w.set(1, w[1] + 1)
+        return x + y * u + z * v + w[0] * u + w[1] * 3
+    if pick == 5:
+        if u > 0.9:
+            return lift(1)
+        t = lift(-1) if u < 0.0 else u
+        w = lift(2) if v > 0.5 else v
+        return t + w * 3 + (lift(1) if u > 0.5 else lift(0.25)) + 1
+    if pick == 6:
+        return u * idiv(7, 2) + v * imod(-7, 3) + idiv(1 - 8, 2) * u
+    return lift(1)
+
+
+picks(int_literals, [(k, PTS) for k in range(8)])
+cases(int_literals, (0.95, 0.3, {"pick": 5}), (0.6, 0.4, {"pick": 5}))
+mark_bug(
+    int_literals,
+    "int constant expressions used as floats are folded with float division: `u * (7 / 2)` gives 3.5u, not 3u",
+    pick=6,
+)
+
+
+# ---------------------------------------------------------------- int_semantics
+
+
+@program("int_semantics.bump", {"pick": 0, "a": 7, "b": -3, "zero": 0})
+def int_semantics(u, v, P):
+    u, v = uv(u, v)
+    pick, a, b, zero = P["pick"], P["a"], P["b"], P["zero"]
+    BIG = 2147483647
+    i = to_int(floor(u * 8.0))
+    if pick == 0:
+        return (to_float(idiv(a, b)) + 10.0 * to_float(imod(a, b)) + 100.0 * to_float(idiv(-a, -b))
+                + 1000.0 * to_float(imod(-a, -b)) + 10000.0 * to_float(idiv(-a, b))
+                + 100000.0 * to_float(imod(-a, b)) + u)
+    if pick == 1:
+        big = wrap(BIG - 7 + a)
+        mn = wrap(-big - 1)
+        s = to_float(imod(wrap(big + a), 1000)).v + 1000.0 * to_float(imod(wrap(big * 3), 1000)).v
+        s += 1.0e6 if wrap(big + 1) == mn else 0.0
+        s += 2.0e6 if wrap(-mn) == mn else 0.0
+        s += 4.0e6 if wrap(mn - 1) == big else 0.0
+        s += 8.0e6 if idiv(wrap(BIG + 1), 65536) == -32768 else 0.0
+        return D(s) + v
+    if pick == 2:
+        mn = wrap(-BIG - 1)
+        m1 = wrap(b + 2)
+        s = (to_float(idiv(a, zero)).v + 2.0 * to_float(imod(a, zero)).v + 4.0 * to_float(idiv(b, a - 7)).v
+             + 8.0 * to_float(imod(b, a - 7)).v)
+        s += 16.0 if idiv(mn, m1) == mn else 0.0
+        s += 32.0 if imod(mn, m1) == 0 else 0.0
+        s += 64.0 if (idiv(a, 0) == 0 and imod(a, 0) == 0) else 0.0
+        return D(s) + u
+    if pick == 3:
+        j = wrap(i * i - 3 * i)
+        return to_float(idiv(j, 2)) + 10.0 * to_float(imod(j, 3)) + 100.0 * to_float(i) + u * to_float(j)
+    if pick == 4:
+        def isign(x):
+            return (x > 0) - (x < 0)
+        return (to_float(abs(b)) + 10.0 * to_float(isign(b)) + 100.0 * to_float(min(a, b))
+                + 1000.0 * to_float(max(a, b)) + 10000.0 * to_float(min(max(i, 2), 4))
+                + 100000.0 * to_float(isign(zero)) + to_float(wrap(abs(-BIG - 1))) / 4294967296.0)
+    if pick == 5:
+        k = wrap(a - b) if a > b else wrap(b - a)
+        m = wrap(i * 10) if i >= 3 else wrap(-i)
+        return to_float(k) + 100.0 * to_float(m) + v * to_float(wrap(k + m))
+    if pick == 6:
+        ok = 0
+        for n in range(-9, 10):
+            for d in range(-4, 5):
+                if n == idiv(n, d) * d + imod(n, d) or d == 0:
+                    ok += 1
+        return to_float(ok) + u
+    return to_float(wrap(a * 1000003 + b)) * 0.001 + u
+
+
+picks(int_semantics, [(k, PTS) for k in range(8)])
+cases(
+    int_semantics,
+    (0.3137, 0.7261, {"pick": 0, "a": -11, "b": 4}),
+    (0.3137, 0.7261, {"pick": 0, "a": 12, "b": 4}),
+    (0.3137, 0.7261, {"pick": 1, "a": 100}),
+    (0.3137, 0.7261, {"pick": 2, "a": -5, "b": -1, "zero": 0}),
+    (0.3137, 0.7261, {"pick": 4, "a": -2, "b": 9, "zero": 5}),
+    (0.3137, 0.7261, {"pick": 7, "a": 9999, "b": -12345}),
+)
+
+
+# ---------------------------------------------------------------- conversions
+
+
+@program("conversions.bump", {"pick": 0, "big": 16777217})
+def conversions(u, v, P):
+    u, v = uv(u, v)
+    pick, big = P["pick"], P["big"]
+    nan = D(NAN)
+    if pick == 0:
+        return to_float(to_int(nan)) + to_float(to_int(NAN)) + u
+    if pick == 1:
+        hi = to_int((u * 1.0e20).v)
+        lo = to_int((-1.0e20 * u).v)
+        s = 0.0
+        s += 1.0 if hi == 2147483647 else 0.0
+        s += 2.0 if lo == -2147483648 else 0.0
+        s += 4.0 if to_int(1.0e20) == 2147483647 else 0.0
+        s += 8.0 if to_int(-INF) == -2147483648 else 0.0
+        s += 16.0 if to_int(INF) == 2147483647 else 0.0
+        return D(s) + to_float(hi) / 65536.0 + v
+    if pick == 2:
+        return (to_float(to_int(-2.7)) + 10.0 * to_float(to_int(2.7)) + 100.0 * to_float(to_int(-0.5))
+                + 1000.0 * to_float(to_int(u * 10.0)) + 10000.0 * to_float(to_int(-7.0 * v)) + u)
+    if pick == 3:
+        return (to_float(big) - 16777216.0 + to_float(big + 2) - 16777218.0
+                + to_float(2147483647) / lift(2147483648.0) + v)
+    if pick == 4:
+        return (to_float(True) + 2.0 * to_float(False) + 4.0 * to_float(1) + 8.0 * to_float(0)
+                + 16.0 * to_float(u > 0.5) + 32.0 * to_float(v > 0.5) + u)
+    if pick == 5:
+        return to_float(idiv(-7, 2)) + u
+    return to_float(to_int(u * 100.0)) * 0.01 + u * u
+
+
+picks(conversions, [(k, PTS) for k in range(7)])
+cases(conversions, (0.3137, 0.7261, {"pick": 3, "big": 33554435}))
+mark_bug(conversions, "`float(-7 / 2)` is -3.5: the int constant expression is folded as float division", pick=5)

@@ -55,3 +55,13 @@ def picks(func, picks_and_points, kink_points=()):
             func.prog.cases.append(Case(u, v, {"pick": pick}))
     for pick, u, v in kink_points:
         func.prog.cases.append(Case(u, v, {"pick": pick}, kink=True))
+
+
+def mark_bug(func, text, **match):
+    """Marks the cases whose params include `match` as a known compiler bug."""
+    hit = 0
+    for c in func.prog.cases:
+        if all(c.params.get(k) == val for k, val in match.items()):
+            c.bug = text
+            hit += 1
+    assert hit, f"mark_bug matched no case of {func.prog.name}"

@@ -122,6 +122,8 @@ class D:
         return lift(o) / self
 
     def __mod__(self, o):
+        if isinstance(o, V):
+            return V.splat(self, len(o)) % o
         return fmod_(self, o)
 
     def __rmod__(self, o):
@@ -267,6 +269,9 @@ class V:
 
     def __mod__(self, o):
         return self._zip(o, fmod_)
+
+    def __rmod__(self, o):
+        return V.splat(o, len(self)) % self
 
     def __neg__(self):
         return V([-a for a in self.c])
