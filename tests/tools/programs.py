@@ -460,3 +460,281 @@ def conversions(u, v, P):
 picks(conversions, [(k, PTS) for k in range(7)])
 cases(conversions, (0.3137, 0.7261, {"pick": 3, "big": 33554435}))
 mark_bug(conversions, "`float(-7 / 2)` is -3.5: the int constant expression is folded as float division", pick=5)
+
+
+# ---------------------------------------------------------------- swizzles
+
+
+@program("swizzles.bump", {"pick": 0})
+def swizzles(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    p = vec(u, v, u * v, u - 2.0 * v)
+    if pick == 0:
+        return (p[0] + 3.0 * p[1] + 7.0 * p[2] + 13.0 * p[3] + weigh(p.sw("yx")) + weigh(p.sw("wzy"))
+                + weigh(p.sw("wzyx")) + weigh(p.sw("xxxx")) + weigh(p.sw("zw")) + weigh(p.sw("yyx")))
+    if pick == 1:
+        c = vec(0.25, u, v * v, 2.0)
+        return (c.sw("r") + 3.0 * c.sw("g") + 7.0 * c.sw("b") + 13.0 * c.sw("a") + weigh(c.sw("bgr"))
+                + weigh(c.sw("abgr")) + weigh(c.sw("ga")) + weigh(c.sw("rrg")))
+    if pick == 2:
+        return (weigh((p * 2.0 + 1.0).sw("zx")) + weigh(p.sw("wzyx").sw("yx")) + vec(u, v, 5.0)[2]
+                + weigh(vec(u, v).sw("yxy")) + (p.sw("xy") * p.sw("zw"))[1]
+                + weigh(normalize(p.sw("xyz") + 1.0).sw("zy")))
+    if pick == 3:
+        a = vec(u, v)
+        a = a.set(0, a[1] * 2.0)
+        a = a.set(1, a[1] + u)
+        b = vec(u, v, 1.0)
+        b = b.set(2, b[2] - v)
+        b = b.set(0, b[0] * 3.0)
+        b = b.set(1, b[1] / 2.0)
+        b = b.set(1, b[1] + b[0])
+        c = splat(0.0, 4)
+        c = c.set(3, u)
+        c = c.set(0, c[3] * c[3])
+        c = c.set(2, c[2] + (c[0] + v))
+        c = c.set(1, c[1] - 1.0)
+        d = vec(1.0, 2.0, 3.0, 4.0)
+        d = d.set(1, u)
+        d = d.set(3, d[3] * v)
+        d = d.set(0, d[0] + d[1])
+        return weigh(a) + weigh(b) + weigh(c) + weigh(d)
+    q = vec(u, v, 0.0)
+    for k in range(0, 3):
+        if k == 1:
+            q = q.set(2, q[2] + q[0] * q[1])
+        else:
+            q = q.set(0, q[0] + 0.5 * v)
+    return weigh(q)
+
+
+picks(swizzles, [(k, PTS) for k in range(5)])
+
+
+# ---------------------------------------------------------------- control_flow
+
+
+def cf_band(x):
+    if x < 0.2:
+        return x * x
+    if x < 0.5:
+        return 2.0 * x
+    if x < 0.8:
+        return sin(x)
+    return 1.0 - x
+
+
+@program("control_flow.bump")
+def control_flow(u, v, P):
+    u, v = uv(u, v)
+    t = -u if u < 0.0 else (u * u if u < 0.5 else 3.0 * u)
+    w = vec(v, 1.0) if v > 1.0 else vec(1.0, v * v)
+    s = t + w[0] * 3.0 + w[1]
+    if u > v:
+        if v > 0.5:
+            s = s + 10.0 * u
+        else:
+            s = s - v * v
+    else:
+        s = s + cf_band(v - u) + cf_band(u * v + 0.3)
+    if u > 10.0:
+        s = lift(0.0)
+    return s + cf_band(u) + (v if u < v else u) * 1.0
+
+
+cases(control_flow, A, B, C, (0.1, 0.05), (0.6, 0.55), (0.7, 0.1), (0.15, 0.9), (0.35, 0.45), (0.9, 0.3), (-0.3, 1.3))
+
+
+# ---------------------------------------------------------------- loops
+
+
+def loop_range(a, b):
+    """`for i in a..b`: clamp(b - a, 0, 1024) iterations from a (no overflow)."""
+    n = min(max(b - a, 0), 1024)
+    return [a + k for k in range(n)]
+
+
+@program("loops.bump", {"pick": 0, "start": 0, "end": 5})
+def loops(u, v, P):
+    u, v = uv(u, v)
+    pick, start, end = P["pick"], P["start"], P["end"]
+    if pick == 0:
+        s = lift(0.0)
+        for i in loop_range(start, end):
+            s = s + sin(u * to_float(i) + v)
+        return s
+    if pick == 1:
+        count = 0
+        total = 0
+        for i in loop_range(start, end):
+            count = wrap(count + 1)
+            total = wrap(total + i)
+        return to_float(count) + to_float(total) * 0.001 + u * to_float(count)
+    if pick == 2:
+        count = 0
+        count += 1 * len(loop_range(3, 3))
+        count += 100 * len(loop_range(5, 2))
+        count += 1000 * len(loop_range(0, 5000))
+        count += 1000000 * len(loop_range(-2147483648, 2147483647))
+        count += 1000000000 * len(loop_range(2147483646, 2147483647))
+        return to_float(wrap(count)) + v
+    if pick == 3:
+        s = lift(0.0)
+        for i in range(0, 4):
+            for j in range(i, 4):
+                s = s + to_float(i * 4 + j) * u + v * v
+        return s
+    if pick == 4:
+        total = 0
+        for i in loop_range(start, wrap(start + 100000)):
+            total = wrap(total + i)
+        return to_float(total) * 0.001 + u
+    if pick == 5:
+        p = vec(u, v)
+        for i in range(0, 6):
+            p = vec(p[0] * 0.9 + 0.1 * sin(p[1] * 3.0), p[1] * 0.8 + 0.2 * cos(p[0] * 2.0 + to_float(i)))
+        return p[0] + 3.0 * p[1]
+    if pick == 6:
+        m = 3
+        count = 0
+        for i in loop_range(0, 3):
+            m += 1
+            count += 1
+        return to_float(count) + to_float(m) * 10.0 + u
+    prod = lift(1.0)
+    inv = lift(0.0)
+    for i in range(1, 5):
+        prod = prod * (u + to_float(i) * v)
+        inv = u * v
+    return prod + inv
+
+
+picks(loops, [(k, [A, B]) for k in range(8)])
+cases(
+    loops,
+    (0.3137, 0.7261, {"pick": 0, "start": -3, "end": 4}),
+    (0.3137, 0.7261, {"pick": 0, "start": 4, "end": -3}),
+    (0.3137, 0.7261, {"pick": 0, "start": 2, "end": 2}),
+    (0.3137, 0.7261, {"pick": 1, "start": -3, "end": 4}),
+    (0.3137, 0.7261, {"pick": 1, "start": 4, "end": -3}),
+    (0.3137, 0.7261, {"pick": 1, "start": 7, "end": 7}),
+    (0.3137, 0.7261, {"pick": 1, "start": -5000, "end": 5000}),
+    (0.3137, 0.7261, {"pick": 1, "start": 0, "end": 1024}),
+    (0.3137, 0.7261, {"pick": 1, "start": 0, "end": 1025}),
+    (0.3137, 0.7261, {"pick": 4, "start": -300}),
+    (0.3137, 0.7261, {"pick": 4, "start": 4000}),
+)
+
+
+# ---------------------------------------------------------------- returns_in_loops
+
+
+@program("returns_in_loops.bump", {"pick": 0, "limit": 10})
+def returns_in_loops(u, v, P):
+    u, v = uv(u, v)
+    pick, limit = P["pick"], P["limit"]
+
+    def first_above(x, t):
+        for i in range(0, limit):
+            y = x * to_float(i)
+            if y > t:
+                return y + to_float(i)
+        return lift(-1.0)
+
+    def nested(u, v):
+        for i in range(5):
+            for j in range(5):
+                if to_float(i + j) * u > v:
+                    return to_float(i * 10 + j) + u * v
+        return u
+
+    def in_else(x):
+        if x > 0.5:
+            return x * x
+        s = x
+        for i in range(4):
+            s = s + 0.125
+            if s > 0.5:
+                return s * 3.0
+        return -x
+
+    def after(u, v):
+        s = lift(0.0)
+        for i in range(10):
+            s = s + 1.0
+            if s > u * 10.0:
+                return s * v
+            s = s + 0.5
+        return s * 100.0
+
+    if pick == 0:
+        return first_above(u + 0.1, v)
+    if pick == 1:
+        return nested(u, v)
+    if pick == 2:
+        return in_else(u) + 10.0 * in_else(v * 0.3)
+    if pick == 3:
+        return after(u, v)
+    if pick == 4:
+        if v > 0.0:
+            for i in range(8):
+                if to_float(i) * 0.1 > u:
+                    return to_float(i) + v * u
+        return u - v
+    for i in range(3):
+        if i == 2:
+            return to_float(i) * u + first_above(v, 0.5)
+    return lift(0.0)
+
+
+picks(returns_in_loops, [(k, PTS) for k in range(6)])
+cases(
+    returns_in_loops,
+    (0.3137, 0.7261, {"pick": 0, "limit": 2}),
+    (0.3137, 0.7261, {"pick": 0, "limit": 0}),
+    (0.05, 0.9, {"pick": 1}),
+    (0.3137, 0.1, {"pick": 1}),
+    (0.7, 0.5, {"pick": 2}),
+    (1.5, 0.5, {"pick": 3}),
+    (1.37, 0.5, {"pick": 3}),
+    (0.95, -0.5, {"pick": 4}),
+    (0.95, 0.5, {"pick": 4}),
+)
+
+
+# ---------------------------------------------------------------- shadowing
+
+
+@program("shadowing.bump", {"x": 0.25})
+def shadowing(u, v, P):
+    u, v = uv(u, v)
+    xp = lift(P["x"])
+    K = lift(2.0)
+
+    def f(x):
+        y = x * 2.0
+        return y + x
+
+    s = xp
+    x1 = u
+    s = s + x1 * 10.0
+    x2 = x1 + 1.0
+    s = s + x2 * 100.0
+    x3 = x2 * v
+    s = s + x3 * 1000.0
+    s = s + x2
+    s = s + x1 * x1
+    s = s + xp
+    if v > 0.0:
+        s = s + v * 3.0
+    else:
+        s = s + (-v) * 5.0
+    for i in range(2):
+        s = s + (xp + to_float(i) * u)
+    s = s + (K + u) * 7.0
+    s = s + u  # t = s; t += u; s = t
+    return s + K + f(v)
+
+
+cases(shadowing, A, B, (0.3137, -0.7261), (0.3137, 0.7261, {"x": -1.5}))
