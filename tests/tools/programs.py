@@ -738,3 +738,74 @@ def shadowing(u, v, P):
 
 
 cases(shadowing, A, B, (0.3137, -0.7261), (0.3137, 0.7261, {"x": -1.5}))
+
+
+# ---------------------------------------------------------------- kinks
+
+
+@program("kinks.bump", {"pick": 0})
+def kinks(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    du = u - 0.5
+    dv = v - 0.5
+    if pick == 0:
+        return abs_(du) + weigh(abs_(vec(du, dv))) + 0.25 * v
+    if pick == 1:
+        return sqrt(du) + weigh(sqrt(vec(du, v * v))) + sqrt(du * du) + 0.25 * v
+    if pick == 2:
+        return (length(vec(du, dv)) + 2.0 * length(vec(du, dv, du * dv)) + distance(vec(u, v), splat(0.5, 2))
+                + 3.0 * distance(vec(u, v, 1.0), vec(0.5, 0.5, 1.0)) + 5.0 * length(vec(du, dv, 0.0, du)) + u * v)
+    if pick == 3:
+        return weigh(normalize(vec(du, dv))) + weigh(normalize(vec(du, dv, du - dv))) + u * v
+    if pick == 4:
+        return (pow_(du, 0.5) + 3.0 * pow_(du, 2.0) + 7.0 * pow_(du, v) + 13.0 * pow_(du, 0.0)
+                + weigh(pow_(vec(du, 0.0), vec(1.5, v))) + 0.25 * u)
+    if pick == 5:
+        return asin(u + 0.5) + 3.0 * acos(v - 0.5) + 7.0 * acos(u + 0.5) + 13.0 * asin(v - 0.5) + u * v
+    if pick == 6:
+        return (floor(u * 4.0) + ceil(v * 4.0) + round_(u * 5.0) + trunc(v * 2.0) + sign(du) + step(0.5, u)
+                + step(v, 0.5) + 3.0 * fract(u * 4.0) + 7.0 * fract(v * 2.0) + mod(u, 0.5) + 11.0 * (v % 0.25))
+    if pick == 7:
+        return (min_(u, v) + 3.0 * max_(v, u) + 7.0 * min_(vec(v, u), vec(u, v))[0]
+                + 13.0 * max_(vec(u, 1.0), vec(v, 0.0))[0])
+    if pick == 8:
+        return (clamp(u, 0.5, 1.0) + 3.0 * clamp(v, 0.0, 0.5) + 7.0 * clamp(u, v, 2.0) + 13.0 * clamp(v, -1.0, u)
+                + 17.0 * saturate(du) + 19.0 * saturate(v + 0.5))
+    if pick == 9:
+        return (u * 2.0 if u > 0.5 else v * 3.0) + (u * 5.0 if u >= 0.5 else v * 7.0)
+    if pick == 10:
+        return (smoothstep(0.0, 0.5, u) + 3.0 * smoothstep(0.5, 1.0, v)
+                + 7.0 * smoothstep(splat(0.0, 2), splat(0.5, 2), vec(u, v))[1])
+    if pick == 11:
+        return length(du) + 3.0 * normalize(dv) + 7.0 * distance(u, 0.5) + u * v
+    if pick == 12:
+        s = lift(0.0)
+        for i in range(5):
+            s = s + weigh(abs_(vec(u, v) - 0.125 * to_float(i)))
+        return s
+    if pick == 13:
+        return sqrt(abs_(du)) + abs_(abs_(dv) - 0.0) + length(vec(abs_(du), 0.0)) + sqrt(length(vec(du, dv)))
+    if pick == 14:
+        return exp(abs_(du)) + log(1.0 + abs_(dv)) + inversesqrt(1.0 + abs_(du))
+    z = vec(du, dv, du + dv)
+    return weigh(normalize(z)) + length(cross(z, vec(1.0, 2.0, 3.0))) + length(z) * 4.0 + u
+
+
+# Smooth points (the sqrt/pow/asin picks need arguments in their domains).
+KINK_SMOOTH = {
+    0: PTS, 1: [(0.8213, 0.7261)], 2: PTS, 3: PTS, 4: [(0.8213, 0.7261)], 5: [(0.2137, 0.7261), (0.1, 0.3)],
+    6: [(0.3137, 0.7061), (0.8213, 0.2119)], 7: PTS, 8: PTS, 9: PTS, 10: PTS, 11: PTS, 12: PTS,
+    13: [(0.8213, 0.7261), (0.3137, 0.2119)], 14: PTS, 15: PTS,
+}
+KINK_AT = {
+    0: [(0.5, 0.5)], 1: [(0.5, 0.0), (0.5, 0.7261)], 2: [(0.5, 0.5)], 3: [(0.5, 0.5)], 4: [(0.5, 0.7261), (0.5, 0.0)],
+    5: [(0.5, -0.5), (0.5, 1.5)], 6: [(0.5, 0.5), (0.25, 0.75)], 7: [(0.5, 0.5), (0.3137, 0.3137)], 8: [(0.5, 0.5), (1.0, 0.5)],
+    9: [(0.5, 0.7261)], 10: [(0.5, 0.5), (0.0, 1.0)], 11: [(0.5, 0.5)], 12: [(0.25, 0.375), (0.5, 0.5)],
+    13: [(0.5, 0.5), (0.5, 0.7261)], 14: [(0.5, 0.5)], 15: [(0.5, 0.5)],
+}
+for k in range(16):
+    for (uu, vv) in KINK_SMOOTH[k]:
+        kinks.prog.cases.append(Case(uu, vv, {"pick": k}))
+    for (uu, vv) in KINK_AT[k]:
+        kinks.prog.cases.append(Case(uu, vv, {"pick": k}, kink=True))
