@@ -809,3 +809,115 @@ for k in range(16):
         kinks.prog.cases.append(Case(uu, vv, {"pick": k}))
     for (uu, vv) in KINK_AT[k]:
         kinks.prog.cases.append(Case(uu, vv, {"pick": k}, kink=True))
+
+
+# ---------------------------------------------------------------- functions
+
+
+@program("functions.bump", {"gain": 1.5})
+def functions(u, v, P):
+    u, v = uv(u, v)
+    gain = lift(P["gain"])
+    OFFSET = 0.25
+
+    def f(*args):
+        if len(args) == 2:
+            return lift(args[0]) * lift(args[1]) * gain
+        (x,) = args
+        if isinstance(x, int):
+            return to_float(x) * 100.0
+        if isinstance(x, V) and len(x) == 2:
+            return x[0] + 3.0 * x[1]
+        if isinstance(x, V):
+            return f(x.sw("xy")) + 7.0 * x[2]
+        return x * 2.0 + OFFSET
+
+    def g(x):
+        return vec(f(x), f(x, x))
+
+    def chain3(x):
+        return sin(x) + x * x
+
+    def chain2(x):
+        return chain3(x * 2.0) * chain3(x)
+
+    def chain1(x):
+        return chain2(x) + 1.0
+
+    def many(a, b, c, d, n):
+        s = a
+        for i in range(n):
+            s = s + dot(b, d.sw("xy")) * to_float(i) + c[2] * d[3]
+        return s
+
+    def scaled(p):
+        return p * gain + OFFSET
+
+    p = vec(u, v)
+    return (f(u) + f(3) + f(lift(3.0)) + f(p) + f(vec(p, 1.0)) + f(u, v) + f(2, 3) + g(v)[1] + 3.0 * g(u)[0]
+            + chain1(u) + chain1(v * 2.0) + many(u, p, splat(v, 3), vec(1.0, 2.0, u, v), 4)
+            + scaled(p)[0] * scaled(p.sw("yx"))[1] + f(f(f(u))))
+
+
+cases(functions, A, B, C, (0.3137, 0.7261, {"gain": -0.75}))
+
+
+# ---------------------------------------------------------------- consts
+
+
+@program("consts.bump", {"p": 3.0})
+def consts(u, v, P):
+    u, v = uv(u, v)
+    A_ = lift(1.5)
+    B_ = A_ * 2.0 + 1
+    V_ = vec(A_, B_, 0.25)
+    W_ = V_.sw("xy") * 2.0
+    S_ = sqrt(B_) + sin(lift(0.5)) + length(W_)
+    N_ = 3 * 4 - 1
+    M_ = idiv(N_, 2) + imod(N_, 4) + idiv(-N_, 4)
+    T_ = to_float(N_) * 0.5
+    Q_ = lift(0.125) + 1.0
+    V4 = vec(V_, S_)
+    FLAG = N_ > 10 and A_ < B_
+    H_ = hash_(vec(3.5, -2.5))
+    CL = clamp(V_, 0.5, 2.0)
+    NEG = -W_.sw("yx")
+    s = A_ * u + B_ * v + V_[0] * V_[1] * V_[2] + S_ + to_float(M_) + T_ + Q_ + dot(V4, vec(u, v, 1.0, u * v))
+    if FLAG:
+        s = s + 1.0
+    s = s + H_ + CL[0] + 3.0 * CL[1] + 7.0 * CL[2] + NEG[0] * u + NEG[1] * v + lift(P["p"])
+    for i in range(N_):
+        s = s + W_[0] * 0.01 * to_float(i)
+    return s
+
+
+cases(consts, A, B, C, (0.3137, 0.7261, {"p": -2.5}))
+
+
+# ---------------------------------------------------------------- params
+
+
+@program("params.bump", {"f": 0.5, "i": 3, "v2": (0.25, -0.5), "v3": (1.0, 2.0, 3.0),
+                          "v4": (0.1, 0.2, 0.3, 0.4), "six": 6.0, "fromc": 1.5, "count": 3})
+def params(u, v, P):
+    u, v = uv(u, v)
+    f = lift(P["f"])
+    i = P["i"]
+    v2, v3, v4 = vec(*P["v2"]), vec(*P["v3"]), vec(*P["v4"])
+    q = vec(u, v) + v2
+    s = f * q[0] + to_float(i) * q[1] + dot(v3, vec(u, v, 1.0)) + v4[0] + 3.0 * v4[1] + 7.0 * v4[2] + 13.0 * v4[3]
+    s = s + lift(P["six"]) * u + lift(P["fromc"]) * v
+    for k in range(P["count"]):
+        s = s + v4[3] * u * v
+    return s + sin(v3[2] * u) * to_float(i)
+
+
+cases(
+    params,
+    A,
+    B,
+    (0.3137, 0.7261, {"f": 0.9, "i": -7}),
+    (0.3137, 0.7261, {"v2": (0.5, 0.75), "v3": (-1.0, 0.5, 2.5)}),
+    (0.3137, 0.7261, {"v4": (1.0, 0.0, 0.5, 0.25), "count": 17}),
+    (0.8213, 0.2119, {"six": -2.0, "fromc": 10.0, "count": 0, "i": 10, "f": 0.0}),
+)
