@@ -280,12 +280,24 @@ picks(operators, [(k, PTS) for k in range(5)])
 def nonfinite(u, v, P):
     u, v = uv(u, v)
     pick = P["pick"]
+    nan = D(NAN)
+    if pick == 10:
+        return min_(u, nan) + 3.0 * max_(v, nan)
+    if pick == 11:
+        return min_(nan, u) + v
+    if pick == 12:
+        return u + sign(nan) + step(nan, v) + step(v, nan)
+    if pick == 13:
+        return v + D(NAN)  # clamp(NaN, 0, 1)
+    if pick == 14:
+        # max(x, NaN) = x, so clamp(x, NaN, hi) = min(x, hi); min(x, NaN) = x.
+        return min_(max_(u, nan), 2.0) + 3.0 * min_(max_(v, -1.0), nan)
     k = [INF, -INF, NAN, NAN, -INF, NAN, NAN, INF, INF, NAN][pick]
     # Every constant is constant: tangent 0 whatever its value.
     return (v if pick in (1, 5, 7, 9) else u) + k
 
 
-picks(nonfinite, [(k, [A]) for k in range(10)])
+picks(nonfinite, [(k, [A]) for k in range(15)])
 
 
 # ---------------------------------------------------------------- int_literals
@@ -920,4 +932,35 @@ cases(
     (0.3137, 0.7261, {"v2": (0.5, 0.75), "v3": (-1.0, 0.5, 2.5)}),
     (0.3137, 0.7261, {"v4": (1.0, 0.0, 0.5, 0.25), "count": 17}),
     (0.8213, 0.2119, {"six": -2.0, "fromc": 10.0, "count": 0, "i": 10, "f": 0.0}),
+)
+
+
+# ---------------------------------------------------------------- syntax
+
+
+@program("syntax.bump")
+def syntax(u, v, P):
+    u, v = uv(u, v)
+    s = lift(1.0) * u + 0.5 * v + lift(2e-3) * lift(1.0e3) * u + 2.5
+    for i in range(8):
+        s = s + 0.01 * to_float(i) * v
+    for i in range(2, 4):
+        s = s + u
+    neg = u + -v
+    flag = u > 0.5
+    flag = flag or v > 2.0
+    same = flag == (u > 0.5)
+    if same:
+        s = s + 100.0
+    deep = (((u + 1.0) * 2.0 - v) / 3.0 + 0.5) * v
+    p = vec(0.1, 15.0, u)
+    return s + neg + deep + (p[0] * p[1] * p[2] + v)
+
+
+cases(syntax, A, B, C, (0.75, 0.25))
+mark_bug(
+    nonfinite,
+    "clamp with a NaN bound: `clamp(u, 0.0 / 0.0, 2.0)` returns u but its tangent is 0, not u's "
+    "(SPEC §7: lo's tangent only when x <= lo, hi's only when x >= hi; both are false)",
+    pick=14,
 )
