@@ -67,7 +67,9 @@ fn parse_number(text: &str) -> Result<f64, String> {
         "nan" | "NaN" => Ok(f64::NAN),
         "inf" | "+inf" => Ok(f64::INFINITY),
         "-inf" => Ok(f64::NEG_INFINITY),
-        t => t.parse::<f64>().map_err(|_| format!("`{t}` is not a number")),
+        t => t
+            .parse::<f64>()
+            .map_err(|_| format!("`{t}` is not a number")),
     }
 }
 
@@ -94,15 +96,27 @@ fn parse_params(text: &str) -> Result<Vec<String>, String> {
     Ok(out)
 }
 
+/// What one `// eval` line says, before file context is attached.
+struct ParsedEval {
+    params: Vec<String>,
+    u: f32,
+    v: f32,
+    expected: [f64; 3],
+    kink: bool,
+}
+
 /// Parses the text after `// eval` (`[...]: U, V => F, F_u, F_v [// kink]`).
-fn parse_eval(rest: &str) -> Result<(Vec<String>, f32, f32, [f64; 3], bool), String> {
+fn parse_eval(rest: &str) -> Result<ParsedEval, String> {
     let (params, rest) = if let Some(inner) = rest.strip_prefix('[') {
         let close = inner.find(']').ok_or("missing `]`")?;
         (parse_params(&inner[..close])?, &inner[close + 1..])
     } else {
         (Vec::new(), rest)
     };
-    let rest = rest.trim_start().strip_prefix(':').ok_or("expected `:` after `// eval`")?;
+    let rest = rest
+        .trim_start()
+        .strip_prefix(':')
+        .ok_or("expected `:` after `// eval`")?;
     let (body, comment) = match rest.find("//") {
         Some(at) => (&rest[..at], &rest[at + 2..]),
         None => (rest, ""),
@@ -113,13 +127,25 @@ fn parse_eval(rest: &str) -> Result<(Vec<String>, f32, f32, [f64; 3], bool), Str
     let [u, v] = point.as_slice() else {
         return Err("expected `U, V` before `=>`".to_string());
     };
-    let u: f32 = u.trim().parse().map_err(|_| format!("bad U `{}`", u.trim()))?;
-    let v: f32 = v.trim().parse().map_err(|_| format!("bad V `{}`", v.trim()))?;
+    let u: f32 = u
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad U `{}`", u.trim()))?;
+    let v: f32 = v
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad V `{}`", v.trim()))?;
     let values: Vec<&str> = values.split(',').collect();
     let [f, fu, fv] = values.as_slice() else {
         return Err("expected `F, F_u, F_v` after `=>`".to_string());
     };
-    Ok((params, u, v, [parse_number(f)?, parse_number(fu)?, parse_number(fv)?], kink))
+    Ok(ParsedEval {
+        params,
+        u,
+        v,
+        expected: [parse_number(f)?, parse_number(fu)?, parse_number(fv)?],
+        kink,
+    })
 }
 
 /// All expectations of one file; a malformed expectation line is an error.
@@ -140,7 +166,13 @@ fn parse_expectations(source: &str) -> Result<Vec<EvalLine>, Vec<String>> {
             pending_bug = Some(rest.trim().to_string());
         } else if let Some(rest) = text.strip_prefix("// eval") {
             match parse_eval(rest) {
-                Ok((params, u, v, expected, kink)) => lines.push(EvalLine {
+                Ok(ParsedEval {
+                    params,
+                    u,
+                    v,
+                    expected,
+                    kink,
+                }) => lines.push(EvalLine {
                     line,
                     params,
                     u,
@@ -157,7 +189,11 @@ fn parse_expectations(source: &str) -> Result<Vec<EvalLine>, Vec<String>> {
     if pending_bug.is_some() {
         errors.push("a `// known-bug:` line is not followed by an eval line".to_string());
     }
-    if errors.is_empty() { Ok(lines) } else { Err(errors) }
+    if errors.is_empty() {
+        Ok(lines)
+    } else {
+        Err(errors)
+    }
 }
 
 /// `got` matches `expected` within `relative` or `absolute`; NaN matches NaN
@@ -174,8 +210,10 @@ fn close(expected: f64, got: f64, relative: f64, absolute: f64) -> bool {
 }
 
 fn eval_height(module: &Module, params: &ParamValues, u: f32, v: f32) -> Result<f32, String> {
-    let out = interp::eval(&module.height, params, &[Value::Float(u), Value::Float(v)]).map_err(|e| e.to_string())?;
-    out.as_float().ok_or_else(|| format!("height returned {out:?}"))
+    let out = interp::eval(&module.height, params, &[Value::Float(u), Value::Float(v)])
+        .map_err(|e| e.to_string())?;
+    out.as_float()
+        .ok_or_else(|| format!("height returned {out:?}"))
 }
 
 /// What one file contributed.
@@ -193,7 +231,8 @@ fn check_line(module: &Module, line: &EvalLine, loc: &str) -> Vec<String> {
     let mut problems = Vec::new();
     let mut params = ParamValues::defaults(module);
     for assignment in &line.params {
-        if let Err(e) = wrinkle_compiler::params::apply_assignment(module, &mut params, assignment) {
+        if let Err(e) = wrinkle_compiler::params::apply_assignment(module, &mut params, assignment)
+        {
             problems.push(format!("{loc}: param `{assignment}`: {e}"));
             return problems;
         }
@@ -238,7 +277,14 @@ fn check_line(module: &Module, line: &EvalLine, loc: &str) -> Vec<String> {
 }
 
 /// F_u, F_v of autodiff vs central differences of `height` in f32.
-fn finite_difference_check(module: &Module, params: &ParamValues, u: f32, v: f32, got: [f64; 3], loc: &str) -> Vec<String> {
+fn finite_difference_check(
+    module: &Module,
+    params: &ParamValues,
+    u: f32,
+    v: f32,
+    got: [f64; 3],
+    loc: &str,
+) -> Vec<String> {
     let mut problems = Vec::new();
     for (along_u, ad, name) in [(true, got[1], "F_u"), (false, got[2], "F_v")] {
         let at = if along_u { u } else { v };
@@ -246,7 +292,10 @@ fn finite_difference_check(module: &Module, params: &ParamValues, u: f32, v: f32
         let point = |x: f32| if along_u { (x, v) } else { (u, x) };
         let (pu, pv) = point(plus);
         let (mu, mv) = point(minus);
-        let (hp, hm) = match (eval_height(module, params, pu, pv), eval_height(module, params, mu, mv)) {
+        let (hp, hm) = match (
+            eval_height(module, params, pu, pv),
+            eval_height(module, params, mu, mv),
+        ) {
             (Ok(a), Ok(b)) => (f64::from(a), f64::from(b)),
             (Err(e), _) | (_, Err(e)) => {
                 problems.push(format!("{loc}: height failed near ({u}, {v}): {e}"));
@@ -269,7 +318,11 @@ fn finite_difference_check(module: &Module, params: &ParamValues, u: f32, v: f32
 
 fn check_file(path: &Path, root: &Path) -> FileReport {
     let mut report = FileReport::default();
-    let name = path.strip_prefix(root).unwrap_or(path).display().to_string();
+    let name = path
+        .strip_prefix(root)
+        .unwrap_or(path)
+        .display()
+        .to_string();
     let source = match std::fs::read_to_string(path) {
         Ok(s) => s,
         Err(e) => {
@@ -280,7 +333,9 @@ fn check_file(path: &Path, root: &Path) -> FileReport {
     let lines = match parse_expectations(&source) {
         Ok(l) => l,
         Err(errors) => {
-            report.failures.extend(errors.into_iter().map(|e| format!("{name}: {e}")));
+            report
+                .failures
+                .extend(errors.into_iter().map(|e| format!("{name}: {e}")));
             return report;
         }
     };
@@ -307,8 +362,13 @@ fn check_file(path: &Path, root: &Path) -> FileReport {
         match (&line.known_bug, problems.is_empty()) {
             (None, true) => {}
             (None, false) => report.failures.extend(problems),
-            (Some(bug), false) => report.known_bugs.push(format!("{loc}: known bug: {bug}\n    {}", problems.join("\n    "))),
-            (Some(bug), true) => report.fixed.push(format!("{loc}: passes now, remove `// known-bug: {bug}`")),
+            (Some(bug), false) => report.known_bugs.push(format!(
+                "{loc}: known bug: {bug}\n    {}",
+                problems.join("\n    ")
+            )),
+            (Some(bug), true) => report
+                .fixed
+                .push(format!("{loc}: passes now, remove `// known-bug: {bug}`")),
         }
     }
     report
@@ -365,7 +425,11 @@ fn corpus_expectations_hold() {
     .unwrap();
     eprintln!("{summary}");
     if !failures.is_empty() {
-        panic!("{} corpus mismatches:\n{}\n{summary}", failures.len(), failures.join("\n"));
+        panic!(
+            "{} corpus mismatches:\n{}\n{summary}",
+            failures.len(),
+            failures.join("\n")
+        );
     }
 }
 
@@ -382,11 +446,17 @@ fn expectation_lines_parse() {
     assert!(lines[0].expected[1].is_nan() && lines[0].expected[2] == f64::NEG_INFINITY);
     assert!(!lines[0].kink && lines[0].known_bug.is_none());
     assert_eq!(lines[0].value_tolerance, DEFAULT_VALUE_TOLERANCE);
-    assert_eq!(lines[1].params, vec!["off=0.5,0.25".to_string(), "freq=10".to_string()]);
+    assert_eq!(
+        lines[1].params,
+        vec!["off=0.5,0.25".to_string(), "freq=10".to_string()]
+    );
     assert!(lines[1].kink);
     assert_eq!(lines[1].known_bug.as_deref(), Some("something"));
     assert_eq!(lines[1].value_tolerance, 1e-5);
-    assert_eq!(lines[2].params, vec!["freq=10".to_string(), "off=0.5,0.25".to_string()]);
+    assert_eq!(
+        lines[2].params,
+        vec!["freq=10".to_string(), "off=0.5,0.25".to_string()]
+    );
     assert!(lines[2].known_bug.is_none());
     assert!(parse_expectations("// eval: 1, 2 => 3, 4\n").is_err());
     assert!(parse_expectations("// eval 1, 2 => 3, 4, 5\n").is_err());

@@ -964,3 +964,98 @@ mark_bug(
     "(SPEC §7: lo's tangent only when x <= lo, hi's only when x >= hi; both are false)",
     pick=14,
 )
+
+
+# ---------------------------------------------------------------- activity
+
+
+@program("activity.bump", {"pick": 0, "flip": 1})
+def activity(u, v, P):
+    u, v = uv(u, v)
+    pick, flip = P["pick"], P["flip"]
+    if pick == 0:
+        s = lift(0.0)
+        for i in range(4):
+            s = u * u if i == 1 else s * 2.0 + 0.5
+        return s
+    if pick == 1:
+        a, b, c = lift(1.0), lift(2.0), v
+        for i in range(5):
+            t = a
+            a = b
+            b = c
+            c = t * u + 0.25
+        return a + 3.0 * b + 7.0 * c
+    if pick == 2:
+        s = lift(3.0)
+        if flip == 1:
+            s = s * sin(u)
+        return s + v
+    if pick == 3:
+        p = splat(0.0, 3)
+        p = p.set(1, u)
+        p = p.set(2, p[1] * v)
+        p = p.set(0, p[0] + p[2] * p[2])
+        q = p.sw("zyx")
+        return q[0] + 3.0 * q[1] + 7.0 * q[2]
+    if pick == 4:
+        i = to_int(u * 10.0)
+        k = floor(v * 10.0)
+        s = to_float(i) * v + k * u
+        for j in range(3):
+            s = s + to_float(j) * u + to_float(i + j) * to_float(to_int(v * 7.0))
+        return s
+    if pick == 5:
+        return lift(2.0) + lift(1.5) + v
+    if pick == 6:
+        s = lift(1.0)
+        for j in range(6):
+            if j > 3.5:
+                s = s * (u + v)
+        return s
+    s = u
+    for j in range(3):
+        s = lift(4.0) if j == 2 else s * v
+    return s + u
+
+
+picks(activity, [(k, PTS) for k in range(8)])
+cases(activity, (0.3137, 0.7261, {"pick": 2, "flip": 0}))
+
+
+# ---------------------------------------------------------------- spec_ripples
+
+
+@program("spec_ripples.bump", {"freq": 40.0, "amp": 0.01})
+def spec_ripples(u, v, P):
+    u, v = uv(u, v)
+    freq, amp = lift(P["freq"]), lift(P["amp"])
+
+    def ring(d):
+        return sin(d * freq) * exp(-3.0 * d)
+
+    d = length(vec(u, v) - 0.5)
+    return amp * ring(d)
+
+
+# (0.3, 0.7) is the point `wrinkle eval examples/ripples.bump --at 0.3,0.7` uses.
+cases(spec_ripples, (0.3, 0.7), A, B, C, (0.3137, 0.7261, {"freq": 7.5, "amp": 2.0}), (0.5, 0.5, {}))
+spec_ripples.prog.cases[-1].kink = True
+
+
+# ---------------------------------------------------------------- int_literal_ternary
+
+
+@program("int_literal_ternary.bump")
+def int_literal_ternary(u, v, P):
+    u, v = uv(u, v)
+    t = lift(1.0) if u > 0.5 else lift(2.0)
+    return t + u + (lift(3.0) if v > 0.5 else lift(-4.0)) * v
+
+
+cases(int_literal_ternary, A, B)
+mark_bug(
+    int_literal_ternary,
+    "`let t: float = u > 0.5 ? 1 : 2;` is refused (\"`t` expects `float`, found `int`\"): "
+    "int-literal arms of a ternary in a float position are not taken as floats",
+)
