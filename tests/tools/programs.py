@@ -1059,3 +1059,52 @@ mark_bug(
     "`let t: float = u > 0.5 ? 1 : 2;` is refused (\"`t` expects `float`, found `int`\"): "
     "int-literal arms of a ternary in a float position are not taken as floats",
 )
+
+
+# ---------------------------------------------------------------- inlining
+
+
+@program("inlining.bump", {"k": 0.5, "pick": 0})
+def inlining(u, v, P):
+    u, v = uv(u, v)
+    k, pick = lift(P["k"]), P["pick"]
+
+    def scale(a):
+        return a * k
+
+    def swap_names(u, v):
+        t = v * 2.0
+        s = u - t
+        return s * t
+
+    def find(x):
+        for i in range(10):
+            if to_float(i) * 0.1 > x:
+                return to_float(i) + x
+        return lift(99.0)
+
+    def twice_find(x):
+        return find(x) + find(x * 0.5)
+
+    if pick == 0:
+        return scale(u) + 100.0 * 0.001 * v
+    if pick == 1:
+        return swap_names(v, u) + 7.0 + 9.0 * u + swap_names(u, v)
+    if pick == 2:
+        s = lift(0.0)
+        for j in range(3):
+            s = s + find(u + to_float(j) * 0.25)
+        return s + twice_find(v)
+    if pick == 3:
+        return find(find(u) * 0.05) + scale(scale(scale(v)))
+    if pick == 4:
+        # Each operation rounded to f32, as the program computes it.
+        a = f32(f32(1.0e8 + 1.0) - 1.0e8)
+        b = f32(f32(16777217.0) - 16777216.0)
+        c = f32(f32(f32(0.1) + f32(0.2)) - f32(0.3))
+        return D(f32(f32(a + b) + f32(c * 1.0e8))) + u
+    return find(lift(2.0)) + find(lift(-1.0)) + v
+
+
+picks(inlining, [(k, PTS) for k in range(6)])
+cases(inlining, (0.3137, 0.7261, {"pick": 0, "k": -3.0}), (0.07, 0.94, {"pick": 2}))
