@@ -7,6 +7,8 @@ kinks are listed separately (flagged `kink`).
 """
 
 from registry import Case, cases, mark_bug, picks, program
+import math
+
 from wref import *  # noqa: F401,F403
 
 # Generic points: away from integers and halves after the programs' scalings.
@@ -420,10 +422,15 @@ def int_semantics(u, v, P):
                 if n == idiv(n, d) * d + imod(n, d) or d == 0:
                     ok += 1
         return to_float(ok) + u
+    if pick == 7:
+        n = idiv(wrap(-a), 2)
+        m = wrap(wrap(a - 10) * b)
+        w = wrap(BIG + a)
+        return to_float(n) + 100.0 * to_float(m) + to_float(imod(w, 1000)) * 10000.0 + u
     return to_float(wrap(a * 1000003 + b)) * 0.001 + u
 
 
-picks(int_semantics, [(k, PTS) for k in range(8)])
+picks(int_semantics, [(k, PTS) for k in range(9)])
 cases(
     int_semantics,
     (0.3137, 0.7261, {"pick": 0, "a": -11, "b": 4}),
@@ -431,7 +438,8 @@ cases(
     (0.3137, 0.7261, {"pick": 1, "a": 100}),
     (0.3137, 0.7261, {"pick": 2, "a": -5, "b": -1, "zero": 0}),
     (0.3137, 0.7261, {"pick": 4, "a": -2, "b": 9, "zero": 5}),
-    (0.3137, 0.7261, {"pick": 7, "a": 9999, "b": -12345}),
+    (0.3137, 0.7261, {"pick": 8, "a": 9999, "b": -12345}),
+    (0.3137, 0.7261, {"pick": 7, "a": -9, "b": 4}),
 )
 
 
@@ -1108,3 +1116,34 @@ def inlining(u, v, P):
 
 picks(inlining, [(k, PTS) for k in range(6)])
 cases(inlining, (0.3137, 0.7261, {"pick": 0, "k": -3.0}), (0.07, 0.94, {"pick": 2}))
+
+
+# ---------------------------------------------------------------- signed_zero
+
+
+@program("signed_zero.bump", {"pick": 0})
+def signed_zero(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    # +0.0 and -0.0 as IEEE has them; sign_of_inverse(x) is +1 for +0, -1 for -0.
+    z = 0.0
+
+    def soi(x):
+        return lift(1.0 if math.copysign(1.0, x) > 0 else -1.0)
+
+    if pick == 0:
+        return soi(0.0 - z) + v
+    if pick == 1:
+        return soi(-z + 0.0) + v
+    if pick == 2:
+        return soi(-z) + 3.0 * soi(z * -1.0 - 0.0) + v
+    if pick == 3:
+        # min(a, b) = b < a ? b : a: with +0 and -0 equal, a is returned.
+        return soi(z) + 3.0 * soi(-z) + v
+    if pick == 4:
+        return soi(z * -z) + 3.0 * soi(-0.0) + v
+    # floor(-0.0) is -0.0.
+    return soi(abs(-z)) + 3.0 * soi(-0.0) + 7.0 * soi(-z * -z) + v
+
+
+picks(signed_zero, [(k, [A]) for k in range(6)])
