@@ -65,13 +65,14 @@
 //! bookkeeping.
 
 use std::collections::HashMap;
-use std::f32::consts::{LN_2, PI};
+use std::f32::consts::LN_2;
 use std::fmt;
 
 use crate::ir::{
     BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
     Stmt, Type, UnaryOp,
 };
+use crate::interp::{DEGREES_PER_RADIAN, RADIANS_PER_DEGREE};
 use crate::proc::{operands, try_map_operands};
 
 /// Why `height` could not be differentiated.
@@ -848,9 +849,9 @@ impl<'a> Differentiator<'a> {
                     Builtin::Radians | Builtin::Degrees => {
                         // The same f32 constant the primal multiplies by.
                         let k = if *b == Builtin::Radians {
-                            PI / 180.0
+                            RADIANS_PER_DEGREE
                         } else {
-                            180.0 / PI
+                            DEGREES_PER_RADIAN
                         };
                         let factor = self.constant(k, ty);
                         self.t_scale(factor, t(0))

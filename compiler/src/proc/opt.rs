@@ -43,7 +43,7 @@ use crate::ir::{
     BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
     Stmt, Type, UnaryOp,
 };
-use crate::numeric;
+use crate::interp::{self, Value};
 use crate::proc::{operands, try_map_operands};
 
 /// Why a function could not be optimised ([`optimize`] then leaves it as is).
@@ -264,6 +264,22 @@ impl Const {
             Const::Bool(b) => vec![u32::from(*b)],
             Const::Int(i) => vec![*i as u32],
             Const::Float(v) => v.iter().map(|x| x.to_bits()).collect(),
+        }
+    }
+
+    fn to_value(&self) -> Option<Value> {
+        match self {
+            Const::Bool(b) => Some(Value::Bool(*b)),
+            Const::Int(i) => Some(Value::Int(*i)),
+            Const::Float(v) => Value::from_components(v),
+        }
+    }
+
+    fn from_value(value: Value) -> Const {
+        match value {
+            Value::Bool(b) => Const::Bool(b),
+            Value::Int(i) => Const::Int(i),
+            _ => Const::Float(value.components().to_vec()),
         }
     }
 
@@ -838,21 +854,25 @@ impl Simplifier {
     }
 }
 
-/// The value of `kind` (of type `ty`) given its operands' values.
+/// The value of `kind` (of type `ty`) given its operands' values. Operations
+/// are evaluated by the reference interpreter's own functions, so folding
+/// and evaluation cannot disagree.
 fn fold(kind: &ExprKind, ty: Type, values: &[&Const]) -> Option<Const> {
-    use Const::{Bool, Float, Int};
-    match (kind, values) {
-        (ExprKind::Unary(UnaryOp::Neg, _), [Int(i)]) => Some(Int(i.wrapping_neg())),
-        (ExprKind::Unary(UnaryOp::Neg, _), [Float(v)]) => {
-            Some(Float(v.iter().map(|x| -x).collect()))
+    use Const::{Bool, Float};
+    let value = |i: usize| values.get(i).and_then(|c| c.to_value());
+    let folded = match (kind, values) {
+        (ExprKind::Unary(op, _), _) => interp::eval_unary(*op, value(0)?).ok()?,
+        (ExprKind::Binary(op, _, _), _) => interp::eval_binary(*op, value(0)?, value(1)?).ok()?,
+        (ExprKind::Convert(_), _) => interp::eval_convert(value(0)?, ty).ok()?,
+        (ExprKind::Builtin(b, _), _) => {
+            let args: Option<Vec<Value>> = (0..values.len()).map(value).collect();
+            interp::eval_builtin(*b, &args?, ty).ok()?
         }
-        (ExprKind::Unary(UnaryOp::Not, _), [Bool(b)]) => Some(Bool(!b)),
-        (ExprKind::Binary(op, _, _), [a, b]) => fold_binary(*op, a, b),
         (ExprKind::Select { .. }, [Bool(c), a, b]) => {
-            Some(if *c { (*a).clone() } else { (*b).clone() })
+            return Some(if *c { (*a).clone() } else { (*b).clone() });
         }
         (ExprKind::Splat(_), [Float(v)]) if v.len() == 1 => {
-            Some(Float(vec![v.first().copied()?; ty.width()]))
+            return Some(Float(vec![v.first().copied()?; ty.width()]));
         }
         (ExprKind::Compose(_), parts) => {
             let mut out = Vec::with_capacity(parts.len());
@@ -862,141 +882,21 @@ fn fold(kind: &ExprKind, ty: Type, values: &[&Const]) -> Option<Const> {
                     _ => return None,
                 }
             }
-            (out.len() == ty.width()).then_some(Float(out))
+            return (out.len() == ty.width()).then_some(Float(out));
         }
-        (ExprKind::Extract(_, k), [Float(v)]) => v.get(usize::from(*k)).map(|x| Float(vec![*x])),
-        (ExprKind::Swizzle(_, idx), [Float(v)]) => idx
-            .iter()
-            .map(|i| v.get(usize::from(*i)).copied())
-            .collect::<Option<Vec<f32>>>()
-            .map(Float),
-        (ExprKind::Convert(_), [value]) => match (value, ty) {
-            (Int(i), Type::Float) => Some(Float(vec![*i as f32])),
-            (Int(i), Type::Int) => Some(Int(*i)),
-            (Float(v), Type::Int) if v.len() == 1 => Some(Int(numeric::float_to_int(*v.first()?))),
-            (Float(v), Type::Float) if v.len() == 1 => Some(Float(v.clone())),
-            (Bool(b), Type::Int) => Some(Int(i32::from(*b))),
-            (Bool(b), Type::Float) => Some(Float(vec![if *b { 1.0 } else { 0.0 }])),
-            (Bool(b), Type::Bool) => Some(Bool(*b)),
-            _ => None,
-        },
-        (ExprKind::Builtin(b, _), args) => fold_builtin(*b, args, ty),
-        _ => None,
-    }
-}
-
-fn fold_binary(op: BinaryOp, a: &Const, b: &Const) -> Option<Const> {
-    use BinaryOp as B;
-    use Const::{Bool, Float, Int};
-    match (a, b) {
-        (Float(x), Float(y)) if x.len() == y.len() => {
-            let arith = |f: fn(f32, f32) -> f32| {
-                Some(Float(x.iter().zip(y).map(|(a, b)| f(*a, *b)).collect()))
-            };
-            let compare = |f: fn(f32, f32) -> bool| match (x.as_slice(), y.as_slice()) {
-                ([a], [b]) => Some(Bool(f(*a, *b))),
-                _ => None,
-            };
-            match op {
-                B::Add => arith(|a, b| a + b),
-                B::Sub => arith(|a, b| a - b),
-                B::Mul => arith(|a, b| a * b),
-                B::Div => arith(|a, b| a / b),
-                B::Mod => arith(numeric::float_mod),
-                B::Eq => compare(|a, b| a == b),
-                B::Ne => compare(|a, b| a != b),
-                B::Lt => compare(|a, b| a < b),
-                B::Le => compare(|a, b| a <= b),
-                B::Gt => compare(|a, b| a > b),
-                B::Ge => compare(|a, b| a >= b),
-                B::And | B::Or => None,
-            }
+        (ExprKind::Extract(_, k), [Float(v)]) => {
+            return v.get(usize::from(*k)).map(|x| Float(vec![*x]));
         }
-        (Int(x), Int(y)) => {
-            let (x, y) = (*x, *y);
-            Some(match op {
-                B::Add => Int(x.wrapping_add(y)),
-                B::Sub => Int(x.wrapping_sub(y)),
-                B::Mul => Int(x.wrapping_mul(y)),
-                B::Div => Int(numeric::int_div(x, y)),
-                B::Mod => Int(numeric::int_mod(x, y)),
-                B::Eq => Bool(x == y),
-                B::Ne => Bool(x != y),
-                B::Lt => Bool(x < y),
-                B::Le => Bool(x <= y),
-                B::Gt => Bool(x > y),
-                B::Ge => Bool(x >= y),
-                B::And | B::Or => return None,
-            })
+        (ExprKind::Swizzle(_, idx), [Float(v)]) => {
+            return idx
+                .iter()
+                .map(|i| v.get(usize::from(*i)).copied())
+                .collect::<Option<Vec<f32>>>()
+                .map(Float);
         }
-        (Bool(x), Bool(y)) => match op {
-            B::Eq => Some(Bool(x == y)),
-            B::Ne => Some(Bool(x != y)),
-            B::And => Some(Bool(*x && *y)),
-            B::Or => Some(Bool(*x || *y)),
-            _ => None,
-        },
-        _ => None,
-    }
-}
-
-/// Builtins on constants.
-///
-/// TODO: fold every builtin through the interpreter's `eval_builtin` once it
-/// is on `main`, so folding and evaluation cannot disagree. Until then only
-/// the exactly specified piecewise ones (BRIEF's formulas) are folded.
-fn fold_builtin(b: Builtin, args: &[&Const], ty: Type) -> Option<Const> {
-    use Const::{Float, Int};
-    let unary_float = |f: fn(f32) -> f32| match args {
-        [Float(v)] => Some(Float(v.iter().map(|x| f(*x)).collect())),
-        _ => None,
+        _ => return None,
     };
-    let binary_float = |f: fn(f32, f32) -> f32| match args {
-        [Float(x), Float(y)] if x.len() == y.len() => {
-            Some(Float(x.iter().zip(y).map(|(a, b)| f(*a, *b)).collect()))
-        }
-        _ => None,
-    };
-    let min = |a: f32, b: f32| if b < a { b } else { a };
-    let max = |a: f32, b: f32| if b > a { b } else { a };
-    match (b, args) {
-        (Builtin::Abs, [Int(i)]) => Some(Int(i.wrapping_abs())),
-        (Builtin::Sign, [Int(i)]) => Some(Int(i.signum())),
-        (Builtin::Min, [Int(x), Int(y)]) => Some(Int(if y < x { *y } else { *x })),
-        (Builtin::Max, [Int(x), Int(y)]) => Some(Int(if y > x { *y } else { *x })),
-        (Builtin::Clamp, [Int(x), Int(lo), Int(hi)]) => {
-            let m = if lo > x { *lo } else { *x };
-            Some(Int(if hi < &m { *hi } else { m }))
-        }
-        (Builtin::Abs, _) => unary_float(f32::abs),
-        (Builtin::Sign, _) => unary_float(numeric::float_sign),
-        (Builtin::Floor, _) => unary_float(f32::floor),
-        (Builtin::Ceil, _) => unary_float(f32::ceil),
-        (Builtin::Trunc, _) => unary_float(f32::trunc),
-        (Builtin::Round, _) => unary_float(numeric::round_half_away),
-        (Builtin::Fract, _) => unary_float(|x| x - x.floor()),
-        (Builtin::Min, _) => binary_float(min),
-        (Builtin::Max, _) => binary_float(max),
-        (Builtin::Step, _) => binary_float(|e, x| if x >= e { 1.0 } else { 0.0 }),
-        (Builtin::Saturate, _) => unary_float(|x| {
-            let m = if 0.0 > x { 0.0 } else { x };
-            if 1.0 < m { 1.0 } else { m }
-        }),
-        (Builtin::Clamp, [Float(x), Float(lo), Float(hi)])
-            if x.len() == lo.len() && x.len() == hi.len() =>
-        {
-            Some(Float(
-                x.iter()
-                    .zip(lo.iter().zip(hi))
-                    .map(|(x, (lo, hi))| min(max(*x, *lo), *hi))
-                    .collect(),
-            ))
-        }
-        (Builtin::Hash | Builtin::Hash2 | Builtin::Hash3, [Float(p)]) => {
-            Some(Float(numeric::hash_point(p, ty.width())))
-        }
-        _ => None,
-    }
+    (folded.ty() == ty).then(|| Const::from_value(folded))
 }
 
 // ---- pass 3: dead code ----------------------------------------------------
