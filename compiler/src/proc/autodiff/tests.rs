@@ -5,20 +5,26 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use super::*;
-use crate::ir::{BinaryOp as B, Builtin, ExprKind, Function, Type};
+use crate::interp::{Interpreter, Value};
+use crate::ir::{BinaryOp as B, Builtin, ConstValue, ExprKind, Function, ParamValues, Type};
 use crate::proc::opt::{op_count, optimize};
 use crate::proc::run_pipeline;
 use crate::proc::test_util::{IrBuilder, Val, check_ir, eval64, ripples, value_fbm};
+use crate::valid::validate_function;
 use proptest::prelude::*;
 
 /// `height_grad` straight from the transform and after the whole pipeline,
 /// both checked against the IR rules.
 fn gradients(f: &Function) -> [Function; 2] {
     check_ir(f).unwrap_or_else(|e| panic!("test input breaks the IR rules: {e}"));
+    validate_function(f).unwrap_or_else(|e| panic!("test input is invalid: {e}"));
     let raw = differentiate(f).unwrap();
     check_ir(&raw).unwrap_or_else(|e| panic!("autodiff output breaks the IR rules: {e}"));
-    let (_, optimized) = run_pipeline(f.clone()).unwrap();
+    validate_function(&raw).unwrap_or_else(|e| panic!("autodiff output is invalid: {e}"));
+    let (height, optimized) = run_pipeline(f.clone()).unwrap();
+    validate_function(&height).unwrap_or_else(|e| panic!("optimised height is invalid: {e}"));
     check_ir(&optimized).unwrap_or_else(|e| panic!("optimised gradient breaks the IR rules: {e}"));
+    validate_function(&optimized).unwrap_or_else(|e| panic!("optimised gradient is invalid: {e}"));
     assert_eq!(raw.name, "height_grad");
     assert_eq!(raw.ret_ty, Type::Vec3);
     [raw, optimized]
@@ -56,26 +62,64 @@ fn finite_difference(f: &Function, u: f64, v: f64, axis: usize) -> Option<f64> {
     Some((4.0 * d1 - d2) / 3.0)
 }
 
-/// Points on a skewed grid over roughly [-1.2, 1.4]².
+/// Points on a skewed grid over roughly [-1.2, 1.4]², exactly representable
+/// in f32 so the f32 interpreter sees the same points.
 fn grid() -> Vec<(f64, f64)> {
     let mut points = Vec::new();
     for i in 0..9 {
         for j in 0..9 {
-            points.push((-1.17 + 0.2913 * f64::from(i), -1.05 + 0.2771 * f64::from(j)));
+            let u = (-1.17 + 0.2913 * f64::from(i)) as f32;
+            let v = (-1.05 + 0.2771 * f64::from(j)) as f32;
+            points.push((f64::from(u), f64::from(v)));
         }
     }
     points
+}
+
+/// `(F, F_u, F_v)` from the f32 reference interpreter.
+fn interp_grad(interpreter: &mut Interpreter, u: f32, v: f32) -> [f32; 3] {
+    let out = interpreter
+        .eval(&[Value::Float(u), Value::Float(v)])
+        .unwrap();
+    let c = out.components();
+    [c[0], c[1], c[2]]
 }
 
 /// Checks both gradients of `f` at `points` against `f` itself and central
 /// differences; returns how many (point, axis) pairs were compared.
 fn check_gradient(f: &Function, points: &[(f64, f64)]) -> usize {
     let grads = gradients(f);
+    let no_params = ParamValues { values: Vec::new() };
+    let mut interpreters: Vec<Interpreter> = grads
+        .iter()
+        .map(|g| Interpreter::new(g, &no_params).unwrap())
+        .collect();
     let mut compared = 0;
     for &(u, v) in points {
         let primal = eval_height(f, u, v);
         for (which, g) in grads.iter().enumerate() {
             let [value, du, dv] = eval_grad(g, u, v);
+            // The same gradient in f32 through the reference interpreter:
+            // the guards must hold there too.
+            let (u32_, v32) = (u as f32, v as f32);
+            let single = interp_grad(&mut interpreters[which], u32_, v32).map(f64::from);
+            assert!(
+                single[1].is_finite() && single[2].is_finite(),
+                "non-finite f32 tangents {single:?} at ({u}, {v}) in gradient {which}"
+            );
+            if f64::from(u32_) == u && f64::from(v32) == v && value.is_finite() {
+                let smooth = (0..2).all(|axis| finite_difference(f, u, v, axis).is_some());
+                if smooth {
+                    let scale = 1.0 + value.abs() + du.abs() + dv.abs();
+                    for (k, x) in [value, du, dv].into_iter().enumerate() {
+                        assert!(
+                            (single[k] - x).abs() <= 1e-4 * scale,
+                            "f32 interpreter and f64 differ in component {k} at ({u}, {v}): {} vs {x}",
+                            single[k]
+                        );
+                    }
+                }
+            }
             assert!(
                 (value.is_nan() && primal.is_nan()) || close(value, primal, 1e-6),
                 "F mismatch at ({u}, {v}) in gradient {which}: {value} vs {primal}"
@@ -505,11 +549,21 @@ fn unary_fn(builtin: Builtin) -> Function {
     b.finish(r)
 }
 
+/// Exact tangents at a point, in f64 and through the f32 interpreter.
 fn assert_tangents(f: &Function, u: f64, v: f64, expected: [f64; 2], what: &str) {
     for t in tangents_at(f, u, v) {
         assert!(
             t[0] == expected[0] && t[1] == expected[1],
             "{what} at ({u}, {v}): tangents {t:?}, expected {expected:?}"
+        );
+    }
+    let no_params = ParamValues { values: Vec::new() };
+    for g in gradients(f) {
+        let mut interpreter = Interpreter::new(&g, &no_params).unwrap();
+        let [_, du, dv] = interp_grad(&mut interpreter, u as f32, v as f32);
+        assert!(
+            f64::from(du) == expected[0] && f64::from(dv) == expected[1],
+            "{what} at ({u}, {v}) in f32: tangents [{du}, {dv}], expected {expected:?}"
         );
     }
 }
@@ -1134,4 +1188,158 @@ proptest! {
         let f = b.finish(r);
         check_gradient(&f, &points);
     }
+}
+
+// ---- through the front end and the prelude ---------------------------------------
+
+fn param_vals(values: &ParamValues) -> Vec<Val> {
+    values
+        .values
+        .iter()
+        .map(|v| match v {
+            ConstValue::Bool(b) => Val::B(*b),
+            ConstValue::Int(i) => Val::I(*i),
+            ConstValue::Float(c) => Val::F(c.iter().map(|x| f64::from(*x)).collect()),
+        })
+        .collect()
+}
+
+/// Height functions written in the language, over the prelude's noise.
+const PROGRAMS: &[(&str, &str)] = &[
+    (
+        "ripples",
+        "param freq: float = 40.0 in 1.0..200.0;\n\
+         param amp: float = 0.01;\n\
+         fn ring(d: float) -> float { return sin(d * freq) * exp(-3.0 * d); }\n\
+         fn height(u: float, v: float) -> float {\n\
+             let d = length(vec2(u, v) - 0.5);\n\
+             return amp * ring(d);\n\
+         }",
+    ),
+    (
+        "perlin",
+        "fn height(u: float, v: float) -> float { return perlin(vec2(u, v) * 4.0); }",
+    ),
+    (
+        "simplex",
+        "fn height(u: float, v: float) -> float { return simplex(vec3(u, v, 0.5) * 3.0); }",
+    ),
+    (
+        "value",
+        "fn height(u: float, v: float) -> float { return value_noise(vec2(u, v) * 5.0); }",
+    ),
+    (
+        "fbm",
+        "fn height(u: float, v: float) -> float { return fbm(vec2(u, v) * 3.0, 5); }",
+    ),
+    (
+        "ridged",
+        "fn height(u: float, v: float) -> float { return ridged(vec2(u, v) * 3.0, 4); }",
+    ),
+    (
+        "worley",
+        "fn height(u: float, v: float) -> float { let w = worley(vec2(u, v) * 4.0); return w.y - w.x; }",
+    ),
+    (
+        "bricks",
+        "fn height(u: float, v: float) -> float { return brick(vec2(u, v), vec2(0.25, 0.1), 0.02); }",
+    ),
+];
+
+#[test]
+fn prelude_programs_differentiate_correctly_and_compactly() {
+    let points: Vec<(f64, f64)> = grid()
+        .into_iter()
+        .map(|(u, v)| (0.5 + 0.37 * u, 0.5 + 0.41 * v))
+        .collect();
+    for (name, source) in PROGRAMS {
+        let compiled = crate::compile(source, "test.bump")
+            .unwrap_or_else(|e| panic!("{name} does not compile:\n{}", e.render()));
+        let module = &compiled.module;
+        let (height, grad) = (&module.height, &module.height_grad);
+        let defaults = ParamValues::defaults(module);
+        let params = param_vals(&defaults);
+        let (primal_ops, grad_ops) = (op_count(height), op_count(grad));
+        println!("{name}: height {primal_ops} ops, height_grad {grad_ops} ops");
+        assert!(
+            grad_ops < 3 * primal_ops,
+            "{name}: {grad_ops} gradient ops for {primal_ops} primal ops"
+        );
+        let mut interpreter = Interpreter::new(grad, &defaults).unwrap();
+        let mut compared = 0;
+        for &(u, v) in &points {
+            let r = eval64(grad, &[u, v], &params);
+            let r = r.floats();
+            let single = interp_grad(&mut interpreter, u as f32, v as f32);
+            assert!(
+                single.iter().all(|x| x.is_finite()),
+                "{name}: {single:?} at ({u}, {v})"
+            );
+            for axis in 0..2 {
+                let at = |t: f64| {
+                    let (du, dv) = if axis == 0 { (t, 0.0) } else { (0.0, t) };
+                    eval64(height, &[u + du, v + dv], &params).floats()[0]
+                };
+                let h = 1e-5;
+                let d1 = (at(h) - at(-h)) / (2.0 * h);
+                let d2 = (at(2.0 * h) - at(-2.0 * h)) / (4.0 * h);
+                if (d1 - d2).abs() > 1e-6 * (1.0 + d1.abs()) {
+                    continue;
+                }
+                let fd = (4.0 * d1 - d2) / 3.0;
+                let ad = r[1 + axis];
+                assert!(
+                    (ad - fd).abs() <= 1e-5 * (1.0 + fd.abs()),
+                    "{name}: d/d{} at ({u}, {v}): autodiff {ad}, differences {fd}",
+                    ["u", "v"][axis]
+                );
+                let ad32 = f64::from(single[1 + axis]);
+                assert!(
+                    (ad32 - fd).abs() <= 2e-3 * (1.0 + fd.abs()),
+                    "{name}: f32 d/d{} at ({u}, {v}): {ad32}, differences {fd}",
+                    ["u", "v"][axis]
+                );
+                compared += 1;
+            }
+        }
+        assert!(
+            compared * 2 >= points.len() * 2,
+            "{name}: only {compared} comparisons"
+        );
+    }
+}
+
+#[test]
+fn large_and_deeply_nested_functions_are_handled() {
+    // A long chain with an if nested 200 deep around part of it: linear time,
+    // no deep recursion per expression.
+    let mut b = IrBuilder::new();
+    let u = b.u();
+    let v = b.v();
+    let x = b.local("x", Type::Float);
+    b.store(x, u);
+    fn nest(b: &mut IrBuilder, depth: usize, x: LocalId, u: ExprId, v: ExprId) {
+        if depth == 0 {
+            let mut acc = b.load(x);
+            for k in 0..20_000 {
+                let k = b.lit(1.0 + (k % 7) as f32 * 1e-3);
+                let s = b.mul(acc, k);
+                let t = b.call(Builtin::Sin, &[s]);
+                acc = b.add(t, v);
+            }
+            b.store(x, acc);
+            return;
+        }
+        let c = b.bin(B::Lt, u, v);
+        b.if_else(c, |b| nest(b, depth - 1, x, u, v), |_| {});
+    }
+    nest(&mut b, 200, x, u, v);
+    let r = b.load(x);
+    let f = b.finish(r);
+    let start = std::time::Instant::now();
+    let (h, g) = run_pipeline(f).unwrap();
+    validate_function(&h).unwrap();
+    validate_function(&g).unwrap();
+    assert!(op_count(&g) < 3 * op_count(&h));
+    assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
 }

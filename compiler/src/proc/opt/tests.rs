@@ -11,6 +11,8 @@ fn optimized(f: &Function) -> Function {
     check_ir(f).unwrap();
     let g = try_optimize(f).unwrap();
     check_ir(&g).unwrap_or_else(|e| panic!("optimised function breaks the IR rules: {e}"));
+    crate::valid::validate_function(&g)
+        .unwrap_or_else(|e| panic!("optimised function is invalid: {e}"));
     // Compaction numbers expressions in evaluation order.
     let mut order = Vec::new();
     fn walk(block: &crate::ir::Block, order: &mut Vec<u32>) {
