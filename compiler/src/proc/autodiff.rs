@@ -68,11 +68,11 @@ use std::collections::HashMap;
 use std::f32::consts::LN_2;
 use std::fmt;
 
+use crate::interp::{DEGREES_PER_RADIAN, RADIANS_PER_DEGREE};
 use crate::ir::{
     BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
     Stmt, Type, UnaryOp,
 };
-use crate::interp::{DEGREES_PER_RADIAN, RADIANS_PER_DEGREE};
 use crate::proc::{operands, try_map_operands};
 
 /// Why `height` could not be differentiated.

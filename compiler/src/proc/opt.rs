@@ -39,11 +39,11 @@
 use std::collections::HashMap;
 use std::fmt;
 
+use crate::interp::{self, Value};
 use crate::ir::{
     BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
     Stmt, Type, UnaryOp,
 };
-use crate::interp::{self, Value};
 use crate::proc::{operands, try_map_operands};
 
 /// Why a function could not be optimised ([`optimize`] then leaves it as is).
