@@ -30,7 +30,7 @@
 //!
 //! ## Factored tangents
 //!
-//! A [`Tangent`] is `factor · (base_u, base_v)`: a pair of per-direction
+//! A `Tangent` is `factor · (base_u, base_v)`: a pair of per-direction
 //! tangents times an optional common factor (of the same type, applied
 //! componentwise). Rules multiply the factor, not both directions, so a chain
 //! of scalar operations after one varying value (`sin(length(p) * k) * exp(…)`)
@@ -60,7 +60,7 @@
 //! the value they return, with the same comparisons as the primal (BRIEF:
 //! `min(a, b) = b < a ? b : a`).
 //!
-//! All rules live in one function, [`Differentiator::tangent_rule`], so that
+//! All rules live in one function, `Differentiator::tangent_rule`, so that
 //! they can be reviewed side by side; small emitters on the builder do the
 //! bookkeeping.
 
@@ -97,11 +97,11 @@ impl fmt::Display for AutodiffError {
 impl std::error::Error for AutodiffError {}
 
 /// Per-direction tangents (d/du, d/dv) of one value; `None` is an exact zero.
-pub type Pair = [Option<ExprId>; 2];
+type Pair = [Option<ExprId>; 2];
 
 /// The tangents of one value, `factor · base` (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Tangent {
+struct Tangent {
     /// Multiplies both directions of `base`; `None` is 1.
     factor: Option<ExprId>,
     base: Pair,
@@ -441,7 +441,7 @@ impl<'a> Differentiator<'a> {
 
     /// The tangent of `result`, the copy of a primal expression of kind `kind`
     /// (operands already mapped) and type `ty`, from its operands' tangents
-    /// (`tans[i]` belongs to operand `i` in [`operands`] order).
+    /// (`tans[i]` belongs to operand `i` in `operands` order).
     fn tangent_rule(
         &mut self,
         kind: &ExprKind,
