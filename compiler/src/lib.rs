@@ -6,6 +6,7 @@
 //! `interp/` (the reference interpreter), `back/` (WGSL via naga, Cranelift).
 //! The crate does no I/O: callers hand it source text and get values back.
 
+pub mod back;
 pub mod front;
 pub mod ir;
 pub mod numeric;

@@ -1,0 +1,3 @@
+//! Back ends: lowering the flat IR to target code.
+
+pub mod wgsl;

@@ -1,0 +1,492 @@
+//! Lowering one flat IR entry point to a naga function `fn NAME(uv: vec2<f32>) -> T`.
+//!
+//! IR expressions map one to one onto naga expressions at their `Stmt::Eval`
+//! (a builtin may expand into several); IR locals become naga local
+//! variables; `Stmt::Loop` becomes a naga `loop` driven by a separate `u32`
+//! iteration counter against a trip count computed once before the loop.
+
+use naga::{Expression, FunctionArgument, MathFunction, ScalarKind, Statement};
+
+use super::WgslError;
+use super::builder::{Expr, FnBuilder, Types};
+use crate::ir::{self, BinaryOp, Builtin, ExprKind, Type, UnaryOp};
+
+/// Module-level things functions refer to.
+pub(super) struct Globals {
+    /// The params uniform and the language type of each member.
+    pub params: Option<(naga::Handle<naga::GlobalVariable>, Vec<Type>)>,
+    /// `fn hash_round(state: u32) -> u32`, present when some function hashes.
+    pub hash_round: Option<naga::Handle<naga::Function>>,
+    /// Names IR locals must not take (see `super::avoid_reserved`).
+    pub reserved_names: Vec<String>,
+}
+
+pub(super) fn lower_function(
+    types: &Types,
+    globals: &Globals,
+    function: &ir::Function,
+    name: String,
+) -> Result<naga::Function, WgslError> {
+    let takes_uv = function.args.len() == 2 && function.args.iter().all(|(_, ty)| *ty == Type::Float);
+    if !takes_uv {
+        return Err(WgslError::Unsupported {
+            message: format!(
+                "entry point `{}` must take (u: float, v: float), not {} argument(s)",
+                function.name,
+                function.args.len()
+            ),
+        });
+    }
+    let arguments = vec![FunctionArgument {
+        name: Some("uv".into()),
+        ty: types.vec2,
+        binding: None,
+    }];
+    let mut builder = FnBuilder::new(types, name, arguments, Some(types.of(function.ret_ty)));
+    builder.span = span_of(function.span);
+
+    let locals = function
+        .locals
+        .iter()
+        .map(|local| {
+            let name = super::avoid_reserved(&local.name, &globals.reserved_names);
+            builder.local(&name, types.of(local.ty))
+        })
+        .collect();
+    let uv = builder.append(Expression::FunctionArgument(0));
+    let mut args = Vec::with_capacity(2);
+    for (index, (arg_name, _)) in function.args.iter().enumerate() {
+        let component = builder.index(uv, index as u32);
+        builder.name(component, arg_name);
+        args.push(component);
+    }
+
+    let mut lowerer = Lowerer {
+        b: builder,
+        globals,
+        function,
+        values: vec![None; function.exprs.len()],
+        locals,
+        args,
+    };
+    lowerer.block(&function.body)?;
+    let result = lowerer.value(function.result)?;
+    if function.ty(function.result) != function.ret_ty {
+        return Err(WgslError::MalformedIr {
+            message: format!("`{}` returns a value of the wrong type", function.name),
+        });
+    }
+    lowerer.b.statement(Statement::Return {
+        value: Some(result),
+    });
+    lowerer.b.finish()
+}
+
+fn span_of(span: ir::Span) -> naga::Span {
+    naga::Span::new(span.start, span.end)
+}
+
+struct Lowerer<'a, 't> {
+    b: FnBuilder<'t>,
+    globals: &'a Globals,
+    function: &'a ir::Function,
+    /// The naga value of each IR expression, once evaluated.
+    values: Vec<Option<Expr>>,
+    /// Pointer to each IR local.
+    locals: Vec<Expr>,
+    /// `u` and `v`.
+    args: Vec<Expr>,
+}
+
+impl Lowerer<'_, '_> {
+    fn malformed(&self, message: String) -> WgslError {
+        WgslError::MalformedIr {
+            message: format!("in `{}`: {message}", self.function.name),
+        }
+    }
+
+    fn value(&self, id: ir::ExprId) -> Result<Expr, WgslError> {
+        self.values
+            .get(id.index())
+            .copied()
+            .flatten()
+            .ok_or_else(|| self.malformed(format!("expression {} used before its Eval", id.0)))
+    }
+
+    fn local(&self, id: ir::LocalId) -> Result<Expr, WgslError> {
+        self.locals
+            .get(id.index())
+            .copied()
+            .ok_or_else(|| self.malformed(format!("no local {}", id.0)))
+    }
+
+    fn block(&mut self, block: &ir::Block) -> Result<(), WgslError> {
+        for stmt in block {
+            self.stmt(stmt)?;
+        }
+        Ok(())
+    }
+
+    fn stmt(&mut self, stmt: &ir::Stmt) -> Result<(), WgslError> {
+        match stmt {
+            ir::Stmt::Eval(id) => self.eval(*id),
+            ir::Stmt::Store { local, value } => {
+                let pointer = self.local(*local)?;
+                let value = self.value(*value)?;
+                self.b.store(pointer, value);
+                Ok(())
+            }
+            ir::Stmt::If {
+                cond,
+                accept,
+                reject,
+                span,
+            } => {
+                self.b.span = span_of(*span);
+                let condition = self.value(*cond)?;
+                self.b.begin_block();
+                self.block(accept)?;
+                let accept = self.b.end_block()?;
+                self.b.begin_block();
+                self.block(reject)?;
+                let reject = self.b.end_block()?;
+                self.b.span = span_of(*span);
+                self.b.statement(Statement::If {
+                    condition,
+                    accept,
+                    reject,
+                });
+                Ok(())
+            }
+            ir::Stmt::Loop {
+                counter,
+                start,
+                end,
+                body,
+                span,
+            } => self.lower_loop(*counter, *start, *end, body, *span),
+        }
+    }
+
+    /// `for counter in start..end`: `clamp(end - start, 0, 1024)` iterations.
+    /// The difference is taken in u32, where it is exact whenever
+    /// `end > start` (it is below 2^32), so no i32 overflow is possible.
+    fn lower_loop(
+        &mut self,
+        counter: ir::LocalId,
+        start: ir::ExprId,
+        end: ir::ExprId,
+        body: &ir::Block,
+        span: ir::Span,
+    ) -> Result<(), WgslError> {
+        self.b.span = span_of(span);
+        let counter_pointer = self.local(counter)?;
+        let counter_name = self
+            .function
+            .local(counter)
+            .map_or("i", |local| local.name.as_str())
+            .to_string();
+        let start = self.value(start)?;
+        let end = self.value(end)?;
+        let start_bits = self.b.bitcast(start, ScalarKind::Uint);
+        let end_bits = self.b.bitcast(end, ScalarKind::Uint);
+        let distance = self.b.sub(end_bits, start_bits);
+        let max_iterations = self.b.u32(ir::MAX_LOOP_ITERATIONS as u32);
+        let capped = self.b.min(distance, max_iterations);
+        let forward = self.b.gt(end, start);
+        let none = self.b.u32(0);
+        let trips = self.b.select(forward, capped, none);
+        self.b.name(trips, &format!("{counter_name}_trips"));
+
+        let iteration_name = format!("{counter_name}_iteration");
+        let iteration_name = super::avoid_reserved(&iteration_name, &self.globals.reserved_names);
+        let iteration = self.b.local(&iteration_name, self.b.types.u32);
+        self.b.store(iteration, none);
+
+        self.b.begin_block();
+        let k = self.b.load(iteration);
+        let done = self.b.ge(k, trips);
+        self.b.begin_block();
+        self.b.statement(Statement::Break);
+        let exit = self.b.end_block()?;
+        self.b.statement(Statement::If {
+            condition: done,
+            accept: exit,
+            reject: naga::Block::new(),
+        });
+        let offset = self.b.bitcast(k, ScalarKind::Sint);
+        let value = self.b.add(start, offset);
+        self.b.store(counter_pointer, value);
+        self.block(body)?;
+        let loop_body = self.b.end_block()?;
+
+        self.b.span = span_of(span);
+        self.b.begin_block();
+        let k = self.b.load(iteration);
+        let one = self.b.u32(1);
+        let next = self.b.add(k, one);
+        self.b.store(iteration, next);
+        let continuing = self.b.end_block()?;
+        self.b.statement(Statement::Loop {
+            body: loop_body,
+            continuing,
+            break_if: None,
+        });
+        Ok(())
+    }
+
+    fn eval(&mut self, id: ir::ExprId) -> Result<(), WgslError> {
+        let function = self.function;
+        let expr = function
+            .expr(id)
+            .ok_or_else(|| self.malformed(format!("no expression {}", id.0)))?;
+        if self.values.get(id.index()).copied().flatten().is_some() {
+            return Err(self.malformed(format!("expression {} evaluated twice", id.0)));
+        }
+        self.b.span = span_of(expr.span);
+        let value = self.expr(expr)?;
+        if let Some(name) = &expr.name {
+            self.b.name(value, name);
+        }
+        if let Some(slot) = self.values.get_mut(id.index()) {
+            *slot = Some(value);
+        }
+        Ok(())
+    }
+
+    fn expr(&mut self, expr: &ir::Expr) -> Result<Expr, WgslError> {
+        let width = expr.ty.width();
+        Ok(match &expr.kind {
+            ExprKind::Literal(literal) => match *literal {
+                ir::Literal::Bool(x) => self.b.bool(x),
+                ir::Literal::Int(x) => self.b.i32(x),
+                ir::Literal::Float(x) => self.b.f32(x),
+            },
+            ExprKind::Arg(index) => self
+                .args
+                .get(*index as usize)
+                .copied()
+                .ok_or_else(|| self.malformed(format!("no argument {index}")))?,
+            ExprKind::Param(index) => self.param(*index)?,
+            ExprKind::Load(local) => {
+                let pointer = self.local(*local)?;
+                self.b.load(pointer)
+            }
+            ExprKind::Unary(op, operand) => {
+                let operand = self.value(*operand)?;
+                match op {
+                    UnaryOp::Neg => self.b.neg(operand),
+                    UnaryOp::Not => self.b.not(operand),
+                }
+            }
+            ExprKind::Binary(op, left, right) => self.binary(*op, *left, *right)?,
+            ExprKind::Select {
+                cond,
+                accept,
+                reject,
+            } => {
+                let condition = self.value(*cond)?;
+                let accept = self.value(*accept)?;
+                let reject = self.value(*reject)?;
+                self.b.select(condition, accept, reject)
+            }
+            ExprKind::Splat(scalar) => {
+                let scalar = self.value(*scalar)?;
+                self.b.splat(scalar, width)
+            }
+            ExprKind::Compose(components) => {
+                let components = components
+                    .iter()
+                    .map(|&c| self.value(c))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let ty = self.b.types.of(expr.ty);
+                self.b.compose(ty, components)
+            }
+            ExprKind::Extract(vector, component) => {
+                let vector = self.value(*vector)?;
+                self.b.index(vector, u32::from(*component))
+            }
+            ExprKind::Swizzle(vector, components) => {
+                let vector = self.value(*vector)?;
+                self.b.swizzle(vector, components)?
+            }
+            ExprKind::Convert(operand) => self.convert(*operand, expr.ty)?,
+            ExprKind::Builtin(builtin, args) => self.builtin(*builtin, args, expr.ty)?,
+        })
+    }
+
+    fn param(&mut self, index: u32) -> Result<Expr, WgslError> {
+        let (global, member_types) = self
+            .globals
+            .params
+            .as_ref()
+            .ok_or_else(|| self.malformed(format!("param {index} but the module has none")))?;
+        let ty = *member_types
+            .get(index as usize)
+            .ok_or_else(|| self.malformed(format!("no param {index}")))?;
+        let pointer = self.b.append(Expression::GlobalVariable(*global));
+        let member = self.b.index(pointer, index);
+        let value = self.b.load(member);
+        Ok(if ty == Type::Bool {
+            // Bools are not host-shareable: the uniform holds a u32 0/1.
+            let zero = self.b.u32(0);
+            self.b.ne(value, zero)
+        } else {
+            value
+        })
+    }
+
+    fn binary(
+        &mut self,
+        op: BinaryOp,
+        left: ir::ExprId,
+        right: ir::ExprId,
+    ) -> Result<Expr, WgslError> {
+        use naga::BinaryOperator as Bo;
+        let operand_ty = self.function.ty(left);
+        let a = self.value(left)?;
+        let b = self.value(right)?;
+        let is_int = operand_ty == Type::Int;
+        Ok(match op {
+            BinaryOp::Add => self.b.add(a, b),
+            BinaryOp::Sub => self.b.sub(a, b),
+            BinaryOp::Mul => self.b.mul(a, b),
+            BinaryOp::Div if is_int => self.b.int_div(a, b),
+            BinaryOp::Div => self.b.div(a, b),
+            BinaryOp::Mod if is_int => self.b.int_mod(a, b),
+            BinaryOp::Mod => self.b.float_mod(a, b),
+            BinaryOp::Eq => self.b.eq(a, b),
+            BinaryOp::Ne => self.b.ne(a, b),
+            BinaryOp::Lt => self.b.lt(a, b),
+            BinaryOp::Le => self.b.binary(Bo::LessEqual, a, b),
+            BinaryOp::Gt => self.b.gt(a, b),
+            BinaryOp::Ge => self.b.ge(a, b),
+            BinaryOp::And => self.b.binary(Bo::LogicalAnd, a, b),
+            BinaryOp::Or => self.b.binary(Bo::LogicalOr, a, b),
+        })
+    }
+
+    fn convert(&mut self, operand: ir::ExprId, to: Type) -> Result<Expr, WgslError> {
+        let from = self.function.ty(operand);
+        let value = self.value(operand)?;
+        Ok(match (from, to) {
+            _ if from == to => value,
+            (Type::Int, Type::Float) => self.b.convert(value, ScalarKind::Float),
+            (Type::Float, Type::Int) => self.b.float_to_int(value),
+            (Type::Bool, Type::Float) => self.b.bool_to_float(value),
+            (Type::Bool, Type::Int) => self.b.bool_to_int(value),
+            _ => {
+                return Err(self.malformed(format!("conversion from {from} to {to}")));
+            }
+        })
+    }
+
+    fn builtin(
+        &mut self,
+        builtin: Builtin,
+        args: &[ir::ExprId],
+        result_ty: Type,
+    ) -> Result<Expr, WgslError> {
+        if args.len() != builtin.arity() {
+            return Err(self.malformed(format!(
+                "{} takes {} operand(s), got {}",
+                builtin.name(),
+                builtin.arity(),
+                args.len()
+            )));
+        }
+        let operand_ty = self.function.ty(args[0]);
+        let width = operand_ty.width();
+        let is_int = operand_ty == Type::Int;
+        let operands = args
+            .iter()
+            .map(|&a| self.value(a))
+            .collect::<Result<Vec<_>, _>>()?;
+        let x = operands[0];
+        let y = operands.get(1).copied().unwrap_or(x);
+        let z = operands.get(2).copied().unwrap_or(x);
+        let b = &mut self.b;
+        Ok(match builtin {
+            Builtin::Abs if is_int => b.abs_int(x),
+            Builtin::Abs => b.math1(MathFunction::Abs, x),
+            Builtin::Sign if is_int => b.sign_int(x),
+            Builtin::Sign => b.sign_float(x, width),
+            Builtin::Floor => b.math1(MathFunction::Floor, x),
+            Builtin::Ceil => b.math1(MathFunction::Ceil, x),
+            Builtin::Round => b.round_half_away(x, width),
+            Builtin::Trunc => b.math1(MathFunction::Trunc, x),
+            Builtin::Fract => b.fract(x),
+            Builtin::Min => b.min(x, y),
+            Builtin::Max => b.max(x, y),
+            Builtin::Clamp => b.clamp(x, y, z),
+            Builtin::Saturate => b.saturate(x, width),
+            Builtin::Mix => {
+                let difference = b.sub(y, x);
+                let scaled = b.mul(difference, z);
+                b.add(x, scaled)
+            }
+            Builtin::Step => {
+                let one = b.f32s(1.0, width);
+                let zero = b.f32s(0.0, width);
+                let reached = b.ge(y, x);
+                b.select(reached, one, zero)
+            }
+            Builtin::Smoothstep => {
+                let offset = b.sub(z, x);
+                let range = b.sub(y, x);
+                let ratio = b.div(offset, range);
+                let t = b.saturate(ratio, width);
+                let t_squared = b.mul(t, t);
+                let two = b.f32s(2.0, width);
+                let three = b.f32s(3.0, width);
+                let two_t = b.mul(two, t);
+                let shape = b.sub(three, two_t);
+                b.mul(t_squared, shape)
+            }
+            Builtin::Fma => {
+                let product = b.mul(x, y);
+                b.add(product, z)
+            }
+            Builtin::Sqrt => b.math1(MathFunction::Sqrt, x),
+            Builtin::InverseSqrt => b.inverse_sqrt(x, width),
+            Builtin::Exp => b.math1(MathFunction::Exp, x),
+            Builtin::Exp2 => b.math1(MathFunction::Exp2, x),
+            Builtin::Log => b.math1(MathFunction::Log, x),
+            Builtin::Log2 => b.math1(MathFunction::Log2, x),
+            Builtin::Pow => b.pow(x, y, width),
+            Builtin::Sin => b.math1(MathFunction::Sin, x),
+            Builtin::Cos => b.math1(MathFunction::Cos, x),
+            Builtin::Tan => b.math1(MathFunction::Tan, x),
+            Builtin::Asin => b.math1(MathFunction::Asin, x),
+            Builtin::Acos => b.math1(MathFunction::Acos, x),
+            Builtin::Atan => b.math1(MathFunction::Atan, x),
+            Builtin::Atan2 => b.atan2(x, y, width),
+            Builtin::Sinh => b.math1(MathFunction::Sinh, x),
+            Builtin::Cosh => b.math1(MathFunction::Cosh, x),
+            Builtin::Tanh => b.tanh(x, width),
+            Builtin::Radians => b.radians(x, width),
+            Builtin::Degrees => b.degrees(x, width),
+            Builtin::Dot => b.dot(x, y, width),
+            Builtin::Length => b.length(x, width),
+            Builtin::Distance => {
+                let difference = b.sub(x, y);
+                b.length(difference, width)
+            }
+            Builtin::Normalize => b.normalize(x, width),
+            Builtin::Cross if operand_ty == Type::Vec3 => b.cross(x, y)?,
+            Builtin::Cross => {
+                return Err(self.malformed(format!("cross of {operand_ty}")));
+            }
+            Builtin::Hash | Builtin::Hash2 | Builtin::Hash3 => {
+                let channels = result_ty.width();
+                let hash_round = self.globals.hash_round.ok_or_else(|| WgslError::Internal {
+                    message: "hash used but no hash_round helper was made".into(),
+                })?;
+                if width > 3 || !operand_ty.is_floatlike() {
+                    return Err(self.malformed(format!("{} of {operand_ty}", builtin.name())));
+                }
+                self.b.hash(x, width, channels, hash_round)?
+            }
+        })
+    }
+}
