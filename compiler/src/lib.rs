@@ -7,6 +7,7 @@
 //! The crate does no I/O: callers hand it source text and get values back.
 
 pub mod back;
+pub mod diag;
 pub mod front;
 pub mod ir;
 pub mod numeric;
