@@ -12,8 +12,8 @@ use std::collections::HashMap;
 
 use naga::proc::Emitter;
 use naga::{
-    BinaryOperator, Block, Expression, Function, FunctionArgument, FunctionResult, Handle,
-    Literal, MathFunction, Scalar, ScalarKind, Span, Statement, SwizzleComponent, Type, TypeInner,
+    BinaryOperator, Block, Expression, Function, FunctionArgument, FunctionResult, Handle, Literal,
+    MathFunction, Scalar, ScalarKind, Span, Statement, SwizzleComponent, Type, TypeInner,
     UnaryOperator, UniqueArena, VectorSize,
 };
 
@@ -182,9 +182,11 @@ impl<'t> FnBuilder<'t> {
     /// Names an expression in the output (`let name = …;`). Pre-emitted
     /// expressions are never bound to a `let`, so naming them is skipped.
     pub fn name(&mut self, expr: Expr, name: &str) {
-        let bindable = self.func.expressions.try_get(expr).is_ok_and(|e| {
-            !e.needs_pre_emit() && !matches!(e, Expression::CallResult(_))
-        });
+        let bindable = self
+            .func
+            .expressions
+            .try_get(expr)
+            .is_ok_and(|e| !e.needs_pre_emit() && !matches!(e, Expression::CallResult(_)));
         if bindable && !name.is_empty() && !self.func.named_expressions.contains_key(&expr) {
             self.func.named_expressions.insert(expr, name.to_string());
         }
@@ -296,13 +298,31 @@ impl<'t> FnBuilder<'t> {
         self.binary(BinaryOperator::NotEqual, a, b)
     }
 
-    /// Componentwise `&` on bools (WGSL's `&&` takes scalars only).
-    pub fn and(&mut self, a: Expr, b: Expr) -> Expr {
-        self.binary(BinaryOperator::And, a, b)
+    /// Componentwise `a && b` on bools of `width` components. Vectors use a
+    /// select: naga's SPIR-V reader cannot type a vector `OpLogicalAnd`.
+    pub fn and(&mut self, a: Expr, b: Expr, width: usize) -> Expr {
+        if width <= 1 {
+            self.binary(BinaryOperator::LogicalAnd, a, b)
+        } else {
+            let no = self.bool(false);
+            let none = self.splat(no, width);
+            self.select(a, b, none)
+        }
     }
 
-    /// Componentwise `|` on bools.
-    pub fn or(&mut self, a: Expr, b: Expr) -> Expr {
+    /// Componentwise `a || b` on bools of `width` components.
+    pub fn or(&mut self, a: Expr, b: Expr, width: usize) -> Expr {
+        if width <= 1 {
+            self.binary(BinaryOperator::LogicalOr, a, b)
+        } else {
+            let yes = self.bool(true);
+            let all = self.splat(yes, width);
+            self.select(a, all, b)
+        }
+    }
+
+    /// Bitwise `|` on u32s.
+    pub fn bit_or(&mut self, a: Expr, b: Expr) -> Expr {
         self.binary(BinaryOperator::InclusiveOr, a, b)
     }
 

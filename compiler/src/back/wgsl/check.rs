@@ -95,7 +95,10 @@ fn check_function(function: &Function) -> Result<(), WgslError> {
     for (handle, expr) in function.expressions.iter() {
         let outside_ranges = expr.needs_pre_emit() || matches!(expr, Expression::CallResult(_));
         if !outside_ranges && !checker.emitted[handle.index()] {
-            return Err(error(function, format!("{handle:?} ({expr:?}) is never emitted")));
+            return Err(error(
+                function,
+                format!("{handle:?} ({expr:?}) is never emitted"),
+            ));
         }
     }
     if function.result.is_some() {

@@ -22,7 +22,12 @@ fn argument(name: &str, ty: Handle<Type>) -> FunctionArgument {
 /// which wrap in every target like Rust's `wrapping_*`.
 pub(super) fn hash_round(types: &Types, name: String) -> Result<naga::Function, WgslError> {
     use naga::BinaryOperator as Bo;
-    let mut b = FnBuilder::new(types, name, vec![argument("state", types.u32)], Some(types.u32));
+    let mut b = FnBuilder::new(
+        types,
+        name,
+        vec![argument("state", types.u32)],
+        Some(types.u32),
+    );
     let state = b.append(Expression::FunctionArgument(0));
     let lcg_multiplier = b.u32(747_796_405);
     let lcg_increment = b.u32(2_891_336_453);
@@ -234,7 +239,7 @@ pub(super) fn add_bake_kernel(
     let j = b.index(id, 1);
     let beyond_width = b.ge(i, width);
     let beyond_height = b.ge(j, height);
-    let outside = b.binary(naga::BinaryOperator::LogicalOr, beyond_width, beyond_height);
+    let outside = b.or(beyond_width, beyond_height, 1);
     b.begin_block();
     b.statement(Statement::Return { value: None });
     let exit = b.end_block()?;
@@ -304,9 +309,9 @@ pub(super) fn add_bake_kernel(
     let opaque = b.u32(0xff00_0000);
     let green_shifted = b.binary(naga::BinaryOperator::ShiftLeft, green, shift_8);
     let blue_shifted = b.binary(naga::BinaryOperator::ShiftLeft, blue, shift_16);
-    let red_green = b.or(red, green_shifted);
-    let rgb = b.or(red_green, blue_shifted);
-    let rgba = b.or(rgb, opaque);
+    let red_green = b.bit_or(red, green_shifted);
+    let rgb = b.bit_or(red_green, blue_shifted);
+    let rgba = b.bit_or(rgb, opaque);
     let normal_slot = b.append(Expression::Access {
         base: normals,
         index: pixel,

@@ -27,7 +27,8 @@ pub(super) fn lower_function(
     function: &ir::Function,
     name: String,
 ) -> Result<naga::Function, WgslError> {
-    let takes_uv = function.args.len() == 2 && function.args.iter().all(|(_, ty)| *ty == Type::Float);
+    let takes_uv =
+        function.args.len() == 2 && function.args.iter().all(|(_, ty)| *ty == Type::Float);
     if !takes_uv {
         return Err(WgslError::Unsupported {
             message: format!(
@@ -454,12 +455,12 @@ impl Lowerer<'_, '_> {
             Builtin::Log => b.math1(MathFunction::Log, x),
             Builtin::Log2 => b.math1(MathFunction::Log2, x),
             Builtin::Pow => b.pow(x, y, width),
-            Builtin::Sin => b.math1(MathFunction::Sin, x),
-            Builtin::Cos => b.math1(MathFunction::Cos, x),
-            Builtin::Tan => b.math1(MathFunction::Tan, x),
-            Builtin::Asin => b.math1(MathFunction::Asin, x),
-            Builtin::Acos => b.math1(MathFunction::Acos, x),
-            Builtin::Atan => b.math1(MathFunction::Atan, x),
+            Builtin::Sin => b.sin(x, width),
+            Builtin::Cos => b.cos(x, width),
+            Builtin::Tan => b.tan(x, width),
+            Builtin::Asin => b.asin(x, width),
+            Builtin::Acos => b.acos(x, width),
+            Builtin::Atan => b.atan(x, width),
             Builtin::Atan2 => b.atan2(x, y, width),
             Builtin::Sinh => b.math1(MathFunction::Sinh, x),
             Builtin::Cosh => b.math1(MathFunction::Cosh, x),

@@ -142,8 +142,8 @@ impl FnBuilder<'_> {
         let by_zero = self.eq(b, zero);
         let a_is_min = self.eq(a, min);
         let b_is_minus_one = self.eq(b, minus_one);
-        let overflows = self.and(a_is_min, b_is_minus_one);
-        let special = self.or(by_zero, overflows);
+        let overflows = self.and(a_is_min, b_is_minus_one, 1);
+        let special = self.or(by_zero, overflows, 1);
         let safe = self.select(special, one, b);
         (safe, by_zero)
     }
@@ -156,7 +156,7 @@ impl FnBuilder<'_> {
         let remainder_negative = self.lt(remainder, zero);
         let divisor_negative = self.lt(divisor, zero);
         let signs_differ = self.ne(remainder_negative, divisor_negative);
-        self.and(inexact, signs_differ)
+        self.and(inexact, signs_differ, 1)
     }
 
     /// Floored int `/` (`numeric::int_div`): by zero 0, `MIN / -1` wraps.
@@ -246,32 +246,20 @@ impl FnBuilder<'_> {
         let y_positive = self.gt(y, zero);
         let zero_base = self.select(y_positive, zero, infinity);
         let x_zero = self.eq(x, zero);
-        let finite_cases = self.select(x_zero, zero_base, general);
+        let zero_or_general = self.select(x_zero, zero_base, general);
+        // Targets' pow need not propagate NaN (lavapipe's pow(NaN, 1) is 0).
+        let x_nan = self.is_nan(x, width);
+        let y_nan = self.is_nan(y, width);
+        let any_nan = self.or(x_nan, y_nan, width);
+        let finite_cases = self.select(any_nan, nan, zero_or_general);
         let y_zero = self.eq(y, zero);
         let x_one = self.eq(x, one);
         let unit_base = self.eq(base, one);
         let y_infinite = self.is_infinite(y, width);
-        let unit_to_infinity = self.and(unit_base, y_infinite);
-        let trivially_one = self.or(y_zero, x_one);
-        let is_one = self.or(trivially_one, unit_to_infinity);
+        let unit_to_infinity = self.and(unit_base, y_infinite, width);
+        let trivially_one = self.or(y_zero, x_one, width);
+        let is_one = self.or(trivially_one, unit_to_infinity, width);
         self.select(is_one, one, finite_cases)
-    }
-
-    /// C `atan2(y, x)`: both zero gives `±0` (x = +0) or `±π` (x = -0),
-    /// which the targets leave undefined.
-    pub fn atan2(&mut self, y: Expr, x: Expr, width: usize) -> Expr {
-        let angle = self.math2(MathFunction::Atan2, y, x);
-        let zero = self.f32s(0.0, width);
-        let x_zero = self.eq(x, zero);
-        let y_zero = self.eq(y, zero);
-        let both_zero = self.and(x_zero, y_zero);
-        let pi = self.f32s(std::f32::consts::PI, width);
-        let minus_pi = self.f32s(-std::f32::consts::PI, width);
-        let y_sign = self.sign_bit(y, width);
-        let signed_pi = self.select(y_sign, minus_pi, pi);
-        let x_sign = self.sign_bit(x, width);
-        let at_origin = self.select(x_sign, signed_pi, y);
-        self.select(both_zero, at_origin, angle)
     }
 
     /// `tanh`, with the argument clamped to ±10 (where f32 `tanh` is already
@@ -342,15 +330,16 @@ impl FnBuilder<'_> {
         Ok(self.sub(left, right))
     }
 
-    /// `radians(x) = x * (PI / 180)` with Rust's `f32::to_radians` constant.
+    /// `radians(x) = x * (PI / 180)`, the factor rounded once to f32 (as the
+    /// interpreter does).
     pub fn radians(&mut self, x: Expr, width: usize) -> Expr {
-        let factor = self.f32s(1.0f32.to_radians(), width);
+        let factor = self.f32s((std::f64::consts::PI / 180.0) as f32, width);
         self.mul(x, factor)
     }
 
-    /// `degrees(x) = x * (180 / PI)` with Rust's `f32::to_degrees` constant.
+    /// `degrees(x) = x * (180 / PI)`, the factor rounded once to f32.
     pub fn degrees(&mut self, x: Expr, width: usize) -> Expr {
-        let factor = self.f32s(1.0f32.to_degrees(), width);
+        let factor = self.f32s((180.0 / std::f64::consts::PI) as f32, width);
         self.mul(x, factor)
     }
 
@@ -379,11 +368,11 @@ impl FnBuilder<'_> {
             let mut state = self.u32(numeric::hash_seed(channel));
             for &cell in &cells {
                 let mixed = self.binary(BinaryOperator::ExclusiveOr, state, cell);
-                state = self
-                    .call(hash_round, vec![mixed], true)
-                    .ok_or_else(|| WgslError::Internal {
+                state = self.call(hash_round, vec![mixed], true).ok_or_else(|| {
+                    WgslError::Internal {
                         message: "hash_round call without a result".into(),
-                    })?;
+                    }
+                })?;
             }
             let eight = self.u32(8);
             let top_bits = self.binary(BinaryOperator::ShiftRight, state, eight);

@@ -1,0 +1,310 @@
+//! Generated WGSL executed on a real Vulkan adapter (a GPU, or Mesa's
+//! lavapipe on the CPU) through wgpu, compared value by value with the
+//! reference: `height`, `height_grad`, `albedo` and `bump_normal` with
+//! non-default params, the exact-semantics probes, and the bake kernel.
+//! Without an adapter each test prints that it is skipped and passes,
+//! unless `CI=true`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod wgsl_support;
+
+use wgsl_support::gpu::{Resource, close, gpu};
+use wgsl_support::programs::{
+    WavesParams, blinn_reference, semantic_probes, waves_albedo_reference, waves_module,
+    waves_reference,
+};
+use wrinkle_compiler::back::wgsl::{self, Options, Target};
+use wrinkle_compiler::ir::{Module, ParamValues};
+use wrinkle_compiler::numeric;
+
+const PROBE_N: [f32; 3] = [0.1, 0.2, 1.0];
+const PROBE_DPDU: [f32; 3] = [1.0, 0.0, 0.1];
+const PROBE_DPDV: [f32; 3] = [0.0, 2.0, 0.3];
+/// Values written per point by [`probe_shader`].
+const PROBE_VALUES: usize = 10;
+
+/// The generated module plus a compute entry point that evaluates every
+/// export at each point of `probe_points` (group 1) into `probe_out`.
+fn probe_shader(module: &Module, opts: &Options) -> String {
+    let text = String::from_utf8(wgsl::write(module, Target::Wgsl, opts).unwrap()).unwrap();
+    let p = &opts.prefix;
+    let albedo = if module.albedo.is_some() {
+        format!("{p}albedo(uv)")
+    } else {
+        "vec3(0.0)".into()
+    };
+    let v = |a: [f32; 3]| format!("vec3<f32>({:?}, {:?}, {:?})", a[0], a[1], a[2]);
+    format!(
+        "{text}
+@group(1) @binding(0) var<storage, read> probe_points: array<vec2<f32>>;
+@group(1) @binding(1) var<storage, read_write> probe_out: array<f32>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {{
+    let k = id.x;
+    if k >= arrayLength(&probe_points) {{ return; }}
+    let uv = probe_points[k];
+    let g = {p}height_grad(uv);
+    let a = {albedo};
+    let n = {p}bump_normal({}, {}, {}, uv);
+    let at = k * {PROBE_VALUES}u;
+    probe_out[at] = {p}height(uv);
+    probe_out[at + 1u] = g.x;
+    probe_out[at + 2u] = g.y;
+    probe_out[at + 3u] = g.z;
+    probe_out[at + 4u] = a.x;
+    probe_out[at + 5u] = a.y;
+    probe_out[at + 6u] = a.z;
+    probe_out[at + 7u] = n.x;
+    probe_out[at + 8u] = n.y;
+    probe_out[at + 9u] = n.z;
+}}
+",
+        v(PROBE_N),
+        v(PROBE_DPDU),
+        v(PROBE_DPDV)
+    )
+}
+
+fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytemuck::pod_collect_to_vec(bytes)
+}
+
+/// Runs [`probe_shader`] over `points`; `PROBE_VALUES` floats per point.
+fn run_probe(
+    gpu: &wgsl_support::gpu::Gpu,
+    module: &Module,
+    opts: &Options,
+    params: &ParamValues,
+    points: &[[f32; 2]],
+) -> Vec<[f32; PROBE_VALUES]> {
+    let shader = probe_shader(module, opts);
+    let params_bytes = wgsl::pack_params(&module.params, params).unwrap();
+    let point_bytes: Vec<u8> = bytemuck::cast_slice(points).to_vec();
+    let out_size = (points.len() * PROBE_VALUES * 4) as u64;
+    let mut group0 = Vec::new();
+    if !module.params.is_empty() {
+        group0.push((opts.binding, Resource::Uniform(&params_bytes)));
+    }
+    let groups = vec![
+        group0,
+        vec![
+            (0, Resource::Input(&point_bytes)),
+            (1, Resource::Output(out_size)),
+        ],
+    ];
+    let workgroups = (points.len() as u32).div_ceil(64);
+    let out = gpu.dispatch(&shader, "probe", &groups, [workgroups, 1, 1]);
+    floats(&out[0])
+        .chunks_exact(PROBE_VALUES)
+        .map(|c| c.try_into().unwrap())
+        .collect()
+}
+
+fn non_default_waves() -> WavesParams {
+    WavesParams {
+        amp: 0.07,
+        freq: 23.0,
+        octaves: 5,
+        center: [0.3, 0.6],
+        tint: [0.9, 0.4, 0.2],
+    }
+}
+
+fn grid(n: usize, lo: f32, hi: f32) -> Vec<[f32; 2]> {
+    let step = (hi - lo) / (n - 1) as f32;
+    (0..n * n)
+        .map(|k| [lo + (k % n) as f32 * step, lo + (k / n) as f32 * step])
+        .collect()
+}
+
+#[test]
+fn exports_match_the_reference_on_the_gpu() {
+    let Some(gpu) = gpu("exports_match_the_reference_on_the_gpu") else {
+        return;
+    };
+    let module = waves_module();
+    let p = non_default_waves();
+    let params = ParamValues { values: p.values() };
+    assert_ne!(
+        params,
+        ParamValues::defaults(&module),
+        "params must not be the defaults"
+    );
+    let opts = Options {
+        prefix: "w_".into(),
+        group: 0,
+        binding: 3,
+        ..Options::default()
+    };
+    let points = grid(17, -0.5, 1.5);
+    let results = run_probe(&gpu, &module, &opts, &params, &points);
+    // F and its derivatives are sums of terms up to `amp / (k + 1)` (times
+    // `freq` for the derivatives) that cancel: a one-ulp difference in a
+    // phase (drivers may fuse a*b + c) moves the sum by that much relative
+    // to the terms, not to the sum. So the tolerance is relative to the
+    // terms' magnitude; albedo and the unit normal are bounded by 1.
+    let weights: f32 = (0..p.octaves).map(|k| p.amp / (k as f32 + 1.0)).sum();
+    let scales = [
+        weights,
+        weights,
+        weights * p.freq,
+        weights * p.freq,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+    ];
+    let mut worst = 0.0f32;
+    for (point, got) in points.iter().zip(&results) {
+        let [u, v] = *point;
+        let grad = waves_reference(u, v, &p);
+        let albedo = waves_albedo_reference(u, v, &p);
+        let normal = blinn_reference(PROBE_N, PROBE_DPDU, PROBE_DPDV, grad[1], grad[2]);
+        let want = [
+            grad[0], grad[0], grad[1], grad[2], albedo[0], albedo[1], albedo[2], normal[0],
+            normal[1], normal[2],
+        ];
+        for (k, ((&g, &w), &scale)) in got.iter().zip(&want).zip(&scales).enumerate() {
+            let ok = close(g, w) || (g - w).abs() <= 1e-5 * scale;
+            assert!(ok, "value {k} at ({u}, {v}): GPU {g}, reference {w}");
+            worst = worst.max((g - w).abs() / scale);
+        }
+        // Albedo's hash is exact, so albedo matches to SPEC tolerance outright.
+        for k in 4..7 {
+            assert!(close(got[k], want[k]), "albedo {k} at ({u}, {v})");
+        }
+    }
+    eprintln!(
+        "{} points, worst difference relative to the terms {worst:e}",
+        points.len()
+    );
+}
+
+#[test]
+fn exact_semantics_hold_on_the_gpu() {
+    let Some(gpu) = gpu("exact_semantics_hold_on_the_gpu") else {
+        return;
+    };
+    for (index, probe) in semantic_probes().into_iter().enumerate() {
+        let points = &probe.points;
+        let results = run_probe(
+            &gpu,
+            &probe.module,
+            &Options::default(),
+            &ParamValues { values: Vec::new() },
+            points,
+        );
+        let mut failures = Vec::new();
+        for (point, got) in points.iter().zip(&results) {
+            let want = (probe.reference)(point[0], point[1]);
+            for k in 0..7 {
+                let (g, w) = (got[k], want[k]);
+                let ok = if probe.exact[k] {
+                    g == w || (g.is_nan() && w.is_nan())
+                } else {
+                    close(g, w)
+                };
+                if !ok {
+                    failures.push(format!(
+                        "probe {index} value {k} at ({:?}, {:?}): GPU {g:?}, reference {w:?}",
+                        point[0], point[1]
+                    ));
+                }
+            }
+        }
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
+    }
+}
+
+/// SPEC §9 on the CPU: `normalize(-F_u, -F_v, S)`, green flipped for
+/// DirectX, `round(clamp(0.5 n + 0.5, 0, 1) * 255)`.
+fn encode_normal(f_u: f32, f_v: f32, scale: f32, directx: bool) -> [u8; 4] {
+    let n = [-f_u, -f_v, scale];
+    let len = ((n[0] * n[0] + n[1] * n[1]) + n[2] * n[2]).sqrt();
+    let mut n = if len > 0.0 {
+        n.map(|x| x / len)
+    } else {
+        [0.0; 3]
+    };
+    if directx {
+        n[1] = -n[1];
+    }
+    let c = n.map(|x| numeric::round_half_away((0.5 * x + 0.5).clamp(0.0, 1.0) * 255.0) as u8);
+    [c[0], c[1], c[2], 255]
+}
+
+#[test]
+fn bake_kernel_matches_the_cpu_formula() {
+    let Some(gpu) = gpu("bake_kernel_matches_the_cpu_formula") else {
+        return;
+    };
+    let module = waves_module();
+    let p = non_default_waves();
+    let params = ParamValues { values: p.values() };
+    let opts = Options {
+        bake_kernel: true,
+        ..Options::default()
+    };
+    let bindings = wgsl::bake_bindings(&opts).unwrap();
+    let shader = String::from_utf8(wgsl::write(&module, Target::Wgsl, &opts).unwrap()).unwrap();
+    let params_bytes = wgsl::pack_params(&module.params, &params).unwrap();
+    // Not multiples of the 8x8 workgroup, so the bounds check matters.
+    let (width, height, scale) = (37u32, 23u32, 2.5f32);
+    for directx in [false, true] {
+        let mut config = Vec::new();
+        config.extend(width.to_le_bytes());
+        config.extend(height.to_le_bytes());
+        config.extend(scale.to_le_bytes());
+        config.extend(u32::from(directx).to_le_bytes());
+        let pixels = u64::from(width * height);
+        let groups = vec![vec![
+            (opts.binding, Resource::Uniform(&params_bytes)),
+            (bindings.config, Resource::Uniform(&config)),
+            (bindings.heights, Resource::Output(pixels * 4)),
+            (bindings.normals, Resource::Output(pixels * 4)),
+        ]];
+        let [wx, wy, _] = wgsl::BAKE_WORKGROUP_SIZE;
+        let out = gpu.dispatch(
+            &shader,
+            "bake",
+            &groups,
+            [width.div_ceil(wx), height.div_ceil(wy), 1],
+        );
+        let heights = floats(&out[0]);
+        let normals = &out[1];
+        let mut exact = 0;
+        for j in 0..height {
+            for i in 0..width {
+                let pixel = (j * width + i) as usize;
+                let u = (i as f32 + 0.5) / width as f32;
+                let v = 1.0 - (j as f32 + 0.5) / height as f32;
+                let [f, f_u, f_v] = waves_reference(u, v, &p);
+                assert!(
+                    close(heights[pixel], f),
+                    "height at ({i}, {j}): GPU {}, CPU {f}",
+                    heights[pixel]
+                );
+                let want = encode_normal(f_u, f_v, scale, directx);
+                let got = &normals[pixel * 4..pixel * 4 + 4];
+                for c in 0..4 {
+                    let difference = (i32::from(got[c]) - i32::from(want[c])).abs();
+                    assert!(
+                        difference <= 1,
+                        "pixel ({i}, {j}) channel {c}: GPU {got:?}, CPU {want:?}"
+                    );
+                }
+                exact += usize::from(got == want);
+            }
+        }
+        let total = (width * height) as usize;
+        assert!(
+            exact * 100 >= total * 99,
+            "only {exact} of {total} pixels match exactly"
+        );
+        // The map is not flat: the bumps reach the normals.
+        assert!(normals.chunks(4).any(|px| px[0] < 100 || px[0] > 156));
+    }
+}
