@@ -8,98 +8,15 @@
 
 mod wgsl_support;
 
-use wgsl_support::gpu::{Resource, close, gpu};
+use wgsl_support::gpu::{PROBE_DPDU, PROBE_DPDV, PROBE_N, Resource, close, floats, gpu, run_probe};
 use wgsl_support::programs::{
     WavesParams, blinn_reference, semantic_probes, waves_albedo_reference, waves_module,
     waves_reference,
 };
+use wgsl_support::{interpret, interpret_all};
 use wrinkle_compiler::back::wgsl::{self, Options, Target};
-use wrinkle_compiler::ir::{Module, ParamValues};
+use wrinkle_compiler::ir::ParamValues;
 use wrinkle_compiler::numeric;
-
-const PROBE_N: [f32; 3] = [0.1, 0.2, 1.0];
-const PROBE_DPDU: [f32; 3] = [1.0, 0.0, 0.1];
-const PROBE_DPDV: [f32; 3] = [0.0, 2.0, 0.3];
-/// Values written per point by [`probe_shader`].
-const PROBE_VALUES: usize = 10;
-
-/// The generated module plus a compute entry point that evaluates every
-/// export at each point of `probe_points` (group 1) into `probe_out`.
-fn probe_shader(module: &Module, opts: &Options) -> String {
-    let text = String::from_utf8(wgsl::write(module, Target::Wgsl, opts).unwrap()).unwrap();
-    let p = &opts.prefix;
-    let albedo = if module.albedo.is_some() {
-        format!("{p}albedo(uv)")
-    } else {
-        "vec3(0.0)".into()
-    };
-    let v = |a: [f32; 3]| format!("vec3<f32>({:?}, {:?}, {:?})", a[0], a[1], a[2]);
-    format!(
-        "{text}
-@group(1) @binding(0) var<storage, read> probe_points: array<vec2<f32>>;
-@group(1) @binding(1) var<storage, read_write> probe_out: array<f32>;
-
-@compute @workgroup_size(64)
-fn probe(@builtin(global_invocation_id) id: vec3<u32>) {{
-    let k = id.x;
-    if k >= arrayLength(&probe_points) {{ return; }}
-    let uv = probe_points[k];
-    let g = {p}height_grad(uv);
-    let a = {albedo};
-    let n = {p}bump_normal({}, {}, {}, uv);
-    let at = k * {PROBE_VALUES}u;
-    probe_out[at] = {p}height(uv);
-    probe_out[at + 1u] = g.x;
-    probe_out[at + 2u] = g.y;
-    probe_out[at + 3u] = g.z;
-    probe_out[at + 4u] = a.x;
-    probe_out[at + 5u] = a.y;
-    probe_out[at + 6u] = a.z;
-    probe_out[at + 7u] = n.x;
-    probe_out[at + 8u] = n.y;
-    probe_out[at + 9u] = n.z;
-}}
-",
-        v(PROBE_N),
-        v(PROBE_DPDU),
-        v(PROBE_DPDV)
-    )
-}
-
-fn floats(bytes: &[u8]) -> Vec<f32> {
-    bytemuck::pod_collect_to_vec(bytes)
-}
-
-/// Runs [`probe_shader`] over `points`; `PROBE_VALUES` floats per point.
-fn run_probe(
-    gpu: &wgsl_support::gpu::Gpu,
-    module: &Module,
-    opts: &Options,
-    params: &ParamValues,
-    points: &[[f32; 2]],
-) -> Vec<[f32; PROBE_VALUES]> {
-    let shader = probe_shader(module, opts);
-    let params_bytes = wgsl::pack_params(&module.params, params).unwrap();
-    let point_bytes: Vec<u8> = bytemuck::cast_slice(points).to_vec();
-    let out_size = (points.len() * PROBE_VALUES * 4) as u64;
-    let mut group0 = Vec::new();
-    if !module.params.is_empty() {
-        group0.push((opts.binding, Resource::Uniform(&params_bytes)));
-    }
-    let groups = vec![
-        group0,
-        vec![
-            (0, Resource::Input(&point_bytes)),
-            (1, Resource::Output(out_size)),
-        ],
-    ];
-    let workgroups = (points.len() as u32).div_ceil(64);
-    let out = gpu.dispatch(&shader, "probe", &groups, [workgroups, 1, 1]);
-    floats(&out[0])
-        .chunks_exact(PROBE_VALUES)
-        .map(|c| c.try_into().unwrap())
-        .collect()
-}
 
 fn non_default_waves() -> WavesParams {
     WavesParams {
@@ -160,12 +77,25 @@ fn exports_match_the_reference_on_the_gpu() {
     let mut worst = 0.0f32;
     for (point, got) in points.iter().zip(&results) {
         let [u, v] = *point;
-        let grad = waves_reference(u, v, &p);
-        let albedo = waves_albedo_reference(u, v, &p);
+        // The interpreter is the reference; the hand-written closed form
+        // checks that the IR says what this test means.
+        let i = interpret_all(&module, &params, u, v);
+        let grad = [i[1], i[2], i[3]];
+        let hand = waves_reference(u, v, &p);
+        let hand_albedo = waves_albedo_reference(u, v, &p);
+        for k in 0..3 {
+            assert!(
+                close(grad[k], hand[k]),
+                "interpreter {grad:?} vs closed form {hand:?}"
+            );
+            assert!(
+                close(i[4 + k], hand_albedo[k]),
+                "interpreter albedo at ({u}, {v})"
+            );
+        }
         let normal = blinn_reference(PROBE_N, PROBE_DPDU, PROBE_DPDV, grad[1], grad[2]);
         let want = [
-            grad[0], grad[0], grad[1], grad[2], albedo[0], albedo[1], albedo[2], normal[0],
-            normal[1], normal[2],
+            i[0], i[1], i[2], i[3], i[4], i[5], i[6], normal[0], normal[1], normal[2],
         ];
         for (k, ((&g, &w), &scale)) in got.iter().zip(&want).zip(&scales).enumerate() {
             let ok = close(g, w) || (g - w).abs() <= 1e-5 * scale;
@@ -199,9 +129,24 @@ fn exact_semantics_hold_on_the_gpu() {
         );
         let mut failures = Vec::new();
         for (point, got) in points.iter().zip(&results) {
-            let want = (probe.reference)(point[0], point[1]);
+            let hand = (probe.reference)(point[0], point[1]);
+            let want = interpret_all(
+                &probe.module,
+                &ParamValues { values: Vec::new() },
+                point[0],
+                point[1],
+            );
             for k in 0..7 {
                 let (g, w) = (got[k], want[k]);
+                let agree = hand[k] == w
+                    || (hand[k].is_nan() && w.is_nan())
+                    || (!probe.exact[k] && close(hand[k], w));
+                if !agree {
+                    failures.push(format!(
+                        "probe {index} value {k} at ({:?}, {:?}): interpreter {w:?}, hand reference {:?}",
+                        point[0], point[1], hand[k]
+                    ));
+                }
                 let ok = if probe.exact[k] {
                     g == w || (g.is_nan() && w.is_nan())
                 } else {
@@ -281,7 +226,9 @@ fn bake_kernel_matches_the_cpu_formula() {
                 let pixel = (j * width + i) as usize;
                 let u = (i as f32 + 0.5) / width as f32;
                 let v = 1.0 - (j as f32 + 0.5) / height as f32;
-                let [f, f_u, f_v] = waves_reference(u, v, &p);
+                let [f, f_u, f_v] = interpret(&module.height_grad, &params, u, v)[..] else {
+                    panic!("height_grad is no vec3");
+                };
                 assert!(
                     close(heights[pixel], f),
                     "height at ({i}, {j}): GPU {}, CPU {f}",

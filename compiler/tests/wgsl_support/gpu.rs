@@ -5,6 +5,8 @@
 use std::sync::OnceLock;
 
 use wgpu::util::DeviceExt;
+use wrinkle_compiler::back::wgsl::{self, Options, Target};
+use wrinkle_compiler::ir::{Module, ParamValues};
 
 pub struct Gpu {
     pub device: wgpu::Device,
@@ -238,4 +240,88 @@ pub fn close(gpu: f32, reference: f32) -> bool {
         return reference == gpu;
     }
     (gpu - reference).abs() <= (1e-5 * reference.abs()).max(1e-6)
+}
+
+pub const PROBE_N: [f32; 3] = [0.1, 0.2, 1.0];
+pub const PROBE_DPDU: [f32; 3] = [1.0, 0.0, 0.1];
+pub const PROBE_DPDV: [f32; 3] = [0.0, 2.0, 0.3];
+/// Values written per point by [`probe_shader`].
+pub const PROBE_VALUES: usize = 10;
+
+/// The generated module plus a compute entry point that evaluates every
+/// export at each point of `probe_points` (group 1) into `probe_out`.
+pub fn probe_shader(module: &Module, opts: &Options) -> String {
+    let text = String::from_utf8(wgsl::write(module, Target::Wgsl, opts).unwrap()).unwrap();
+    let p = &opts.prefix;
+    let albedo = if module.albedo.is_some() {
+        format!("{p}albedo(uv)")
+    } else {
+        "vec3(0.0)".into()
+    };
+    let v = |a: [f32; 3]| format!("vec3<f32>({:?}, {:?}, {:?})", a[0], a[1], a[2]);
+    format!(
+        "{text}
+@group(1) @binding(0) var<storage, read> probe_points: array<vec2<f32>>;
+@group(1) @binding(1) var<storage, read_write> probe_out: array<f32>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {{
+    let k = id.x;
+    if k >= arrayLength(&probe_points) {{ return; }}
+    let uv = probe_points[k];
+    let g = {p}height_grad(uv);
+    let a = {albedo};
+    let n = {p}bump_normal({}, {}, {}, uv);
+    let at = k * {PROBE_VALUES}u;
+    probe_out[at] = {p}height(uv);
+    probe_out[at + 1u] = g.x;
+    probe_out[at + 2u] = g.y;
+    probe_out[at + 3u] = g.z;
+    probe_out[at + 4u] = a.x;
+    probe_out[at + 5u] = a.y;
+    probe_out[at + 6u] = a.z;
+    probe_out[at + 7u] = n.x;
+    probe_out[at + 8u] = n.y;
+    probe_out[at + 9u] = n.z;
+}}
+",
+        v(PROBE_N),
+        v(PROBE_DPDU),
+        v(PROBE_DPDV)
+    )
+}
+
+pub fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytemuck::pod_collect_to_vec(bytes)
+}
+
+/// Runs [`probe_shader`] over `points`; `PROBE_VALUES` floats per point.
+pub fn run_probe(
+    gpu: &Gpu,
+    module: &Module,
+    opts: &Options,
+    params: &ParamValues,
+    points: &[[f32; 2]],
+) -> Vec<[f32; PROBE_VALUES]> {
+    let shader = probe_shader(module, opts);
+    let params_bytes = wgsl::pack_params(&module.params, params).unwrap();
+    let point_bytes: Vec<u8> = bytemuck::cast_slice(points).to_vec();
+    let out_size = (points.len() * PROBE_VALUES * 4) as u64;
+    let mut group0 = Vec::new();
+    if !module.params.is_empty() {
+        group0.push((opts.binding, Resource::Uniform(&params_bytes)));
+    }
+    let groups = vec![
+        group0,
+        vec![
+            (0, Resource::Input(&point_bytes)),
+            (1, Resource::Output(out_size)),
+        ],
+    ];
+    let workgroups = (points.len() as u32).div_ceil(64);
+    let out = gpu.dispatch(&shader, "probe", &groups, [workgroups, 1, 1]);
+    floats(&out[0])
+        .chunks_exact(PROBE_VALUES)
+        .map(|c| c.try_into().unwrap())
+        .collect()
 }

@@ -7,9 +7,10 @@ pub mod gpu;
 pub mod programs;
 
 use wrinkle_compiler::back::wgsl::{self, Options, Target};
+use wrinkle_compiler::interp::{self, Value};
 use wrinkle_compiler::ir::{
     BinaryOp, Block, Builtin, ConstValue, Expr, ExprId, ExprKind, Function, Literal, Local,
-    LocalId, Module, Param, Span, Stmt, Type, UnaryOp,
+    LocalId, Module, Param, ParamValues, Span, Stmt, Type, UnaryOp,
 };
 
 /// Builds one flat IR function statement by statement.
@@ -295,4 +296,22 @@ pub fn check_all_targets(module: &Module, opts: &Options) -> String {
     });
     wgsl::validate(&reparsed).unwrap_or_else(|e| panic!("WGSL round trip: {e}\n{wgsl_text}"));
     wgsl_text
+}
+
+/// The interpreter's value of `function` at (u, v), as floats.
+pub fn interpret(function: &Function, params: &ParamValues, u: f32, v: f32) -> Vec<f32> {
+    let value = interp::eval(function, params, &[Value::Float(u), Value::Float(v)])
+        .unwrap_or_else(|e| panic!("interpreter failed on `{}`: {e:?}", function.name));
+    value.components().to_vec()
+}
+
+/// height, height_grad xyz, albedo xyz from the interpreter.
+pub fn interpret_all(module: &Module, params: &ParamValues, u: f32, v: f32) -> [f32; 7] {
+    let mut out = interpret(&module.height, params, u, v);
+    out.extend(interpret(&module.height_grad, params, u, v));
+    match &module.albedo {
+        Some(albedo) => out.extend(interpret(albedo, params, u, v)),
+        None => out.extend([0.0; 3]),
+    }
+    out.try_into().unwrap()
 }

@@ -1,0 +1,189 @@
+//! Every shipped `.bump` program (`examples/` and `tests/shaders/ok/`)
+//! through the public API: compiled, lowered to every target, round-tripped
+//! through naga, and run on a Vulkan adapter against the interpreter with
+//! params moved off their defaults.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod wgsl_support;
+
+use std::path::{Path, PathBuf};
+
+use wgsl_support::gpu::{PROBE_DPDU, PROBE_DPDV, PROBE_N, close, gpu, run_probe};
+use wgsl_support::programs::blinn_reference;
+use wgsl_support::{check_all_targets, interpret_all};
+use wrinkle_compiler::back::wgsl::Options;
+use wrinkle_compiler::ir::{ConstValue, Module, ParamValues, Type};
+
+/// Every `.bump` file meant to compile, with its name.
+fn programs() -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut files: Vec<PathBuf> = Vec::new();
+    for dir in ["examples", "tests/shaders/ok"] {
+        if let Ok(entries) = std::fs::read_dir(root.join(dir)) {
+            files.extend(
+                entries
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "bump")),
+            );
+        }
+    }
+    files.sort();
+    assert!(
+        !files.is_empty(),
+        "no .bump programs found under {}",
+        root.display()
+    );
+    files
+        .iter()
+        .map(|path| {
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read_to_string(path).unwrap())
+        })
+        .collect()
+}
+
+fn compile(name: &str, source: &str) -> Module {
+    wrinkle_compiler::compile(source, name)
+        .unwrap_or_else(|e| panic!("{name} does not compile:\n{}", e.render()))
+        .module
+}
+
+#[test]
+fn every_program_compiles_to_every_target() {
+    for (name, source) in programs() {
+        let module = compile(&name, &source);
+        for opts in [
+            Options {
+                source_name: name.clone(),
+                ..Options::default()
+            },
+            Options {
+                prefix: "shader_".into(),
+                group: 1,
+                binding: 2,
+                bake_kernel: true,
+                source_name: name.clone(),
+            },
+        ] {
+            let text = check_all_targets(&module, &opts);
+            assert!(
+                text.contains(&format!("fn {}height_grad(", opts.prefix)),
+                "{name}"
+            );
+            assert!(text.contains(&name), "{name}: the header names the source");
+        }
+    }
+}
+
+/// Params moved inside their ranges (or by a little without one).
+fn non_default(module: &Module) -> ParamValues {
+    let mut values = ParamValues::defaults(module);
+    for (param, value) in module.params.iter().zip(&mut values.values) {
+        let shift = |x: f64| match param.range {
+            Some((lo, hi)) => {
+                let moved = x + 0.23 * (hi - lo);
+                if moved > hi {
+                    x - 0.23 * (hi - lo)
+                } else {
+                    moved
+                }
+            }
+            None => x * 1.25 + 0.05,
+        };
+        *value = match (param.ty, &*value) {
+            (Type::Int, ConstValue::Int(i)) => {
+                let moved = shift(f64::from(*i)).round() as i32;
+                ConstValue::Int(if moved == *i { i + 1 } else { moved })
+            }
+            (_, ConstValue::Float(c)) => {
+                ConstValue::Float(c.iter().map(|&x| shift(f64::from(x)) as f32).collect())
+            }
+            (_, other) => other.clone(),
+        };
+    }
+    values
+}
+
+#[test]
+fn every_program_matches_the_interpreter_on_the_gpu() {
+    let Some(gpu) = gpu("every_program_matches_the_interpreter_on_the_gpu") else {
+        return;
+    };
+    let n = 12;
+    let points: Vec<[f32; 2]> = (0..n * n)
+        .map(|k| {
+            let step = 1.5 / (n - 1) as f32;
+            [-0.25 + (k % n) as f32 * step, -0.25 + (k / n) as f32 * step]
+        })
+        .collect();
+    let mut report = Vec::new();
+    for (name, source) in programs() {
+        let module = compile(&name, &source);
+        let params = non_default(&module);
+        let opts = Options::default();
+        let results = run_probe(&gpu, &module, &opts, &params, &points);
+        let reference: Vec<[f32; 10]> = points
+            .iter()
+            .map(|&[u, v]| {
+                let i = interpret_all(&module, &params, u, v);
+                let n = blinn_reference(PROBE_N, PROBE_DPDU, PROBE_DPDV, i[2], i[3]);
+                [i[0], i[1], i[2], i[3], i[4], i[5], i[6], n[0], n[1], n[2]]
+            })
+            .collect();
+        // A value is compared with SPEC's tolerance, widened to 1e-5 of the
+        // largest magnitude its channel reaches on the grid: programs sum
+        // many cancelling terms (noise octaves), and a one-ulp difference in
+        // an input moves the sum relative to the terms, not to the result.
+        let mut scales = [0.0f32; 10];
+        for r in &reference {
+            for (scale, x) in scales.iter_mut().zip(r) {
+                if x.is_finite() {
+                    *scale = scale.max(x.abs());
+                }
+            }
+        }
+        let mut worst = 0.0f32;
+        let mut loose = 0;
+        let mut outliers = Vec::new();
+        for ((point, got), want) in points.iter().zip(&results).zip(&reference) {
+            for k in 0..10 {
+                let (g, w) = (got[k], want[k]);
+                let scale = scales[k].max(1e-6);
+                if !(close(g, w) || (g - w).abs() <= 1e-5 * scale) {
+                    loose += 1;
+                    if std::env::var_os("WRINKLE_SHOW_LOOSE").is_some() {
+                        eprintln!("{name} value {k} at {point:?}: GPU {g}, interpreter {w}");
+                    }
+                    if !((g - w).abs() <= 1e-3 * scale) {
+                        outliers.push(format!(
+                            "  value {k} at {point:?}: GPU {g}, interpreter {w}"
+                        ));
+                    }
+                }
+                if g.is_finite() && w.is_finite() {
+                    worst = worst.max((g - w).abs() / scale);
+                }
+            }
+        }
+        let total = points.len() * 10;
+        report.push(format!(
+            "{name}: worst difference {worst:e} of the channel's range; {loose} of {total} values beyond 1e-5 of it, {} beyond 1e-3",
+            outliers.len()
+        ));
+        // Domain warping (noise of noise) amplifies a one-ulp difference in
+        // an input (drivers may fuse a*b + c) well past 1e-5 at a few points,
+        // and a lattice boundary can flip under one ulp (floor, hash): allow
+        // 2% of values a looser 1e-3, and a handful of isolated outliers.
+        assert!(
+            loose * 50 <= total,
+            "{name}: {loose} of {total} values beyond 1e-5 of the range"
+        );
+        assert!(
+            outliers.len() * 200 <= total,
+            "{name}: {} of {total} values differ:\n{}",
+            outliers.len(),
+            outliers.join("\n")
+        );
+    }
+    eprintln!("{}", report.join("\n"));
+}
