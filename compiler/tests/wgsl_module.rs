@@ -517,3 +517,21 @@ fn targets_have_names() {
     }
     assert_eq!(Target::from_name("dxil"), None);
 }
+
+/// SPEC §8: a 50,000-term flat expression must not overflow the stack, in
+/// the lowering or in any of naga's writers (which recurse into operands
+/// used once). The test thread's small stack makes an overflow show.
+#[test]
+fn long_flat_expressions_do_not_overflow_the_stack() {
+    let mut module = minimal_module();
+    let mut b = FnBuilder::new("height", Type::Float, &[]);
+    let u = b.u();
+    let mut sum = b.v();
+    for k in 0..50_000 {
+        let term = if k % 2 == 0 { u } else { b.f(k as f32 * 1e-6) };
+        sum = b.add(sum, term);
+    }
+    module.height = b.finish(sum);
+    let text = check_all_targets(&module, &Options::default());
+    assert!(text.contains("let chain"), "deep chains are broken up");
+}

@@ -47,11 +47,11 @@ pub fn gpu(test: &str) -> Option<Gpu> {
     let adapter = match adapter {
         Ok(adapter) => adapter,
         Err(error) => {
-            let message = format!("{test}: skipped, no Vulkan adapter ({error})");
+            let message = format!("{test}: no Vulkan adapter ({error})");
             if std::env::var("CI").as_deref() == Ok("true") {
-                panic!("{message}; CI=true requires one");
+                panic!("{message}, and CI=true requires one");
             }
-            eprintln!("{message}");
+            eprintln!("{message}: skipped");
             return None;
         }
     };

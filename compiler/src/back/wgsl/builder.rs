@@ -97,9 +97,19 @@ pub(super) struct FnBuilder<'t> {
     /// Enclosing blocks, innermost last.
     outer: Vec<Block>,
     literals: HashMap<LiteralKey, Expr>,
+    /// How deeply each expression would nest when a writer inlines it
+    /// (0 for those written as a name: pre-emitted, loads, named).
+    inline_depth: Vec<usize>,
     /// The span given to new expressions and statements.
     pub span: Span,
 }
+
+/// The deepest expression tree a text writer may inline. naga's writers
+/// recurse into single-use operands, so a 50,000-term sum would overflow
+/// their stack; deeper expressions get a `let` of their own.
+const MAX_INLINE_DEPTH: usize = 48;
+/// The name of such a `let` (made unique by naga's namer).
+const CHAIN_NAME: &str = "chain";
 
 impl<'t> FnBuilder<'t> {
     pub fn new(
@@ -121,6 +131,7 @@ impl<'t> FnBuilder<'t> {
             current: Block::new(),
             outer: Vec::new(),
             literals: HashMap::new(),
+            inline_depth: Vec::new(),
             span: Span::UNDEFINED,
         }
     }
@@ -135,7 +146,26 @@ impl<'t> FnBuilder<'t> {
         } else if !self.emitter.is_running() {
             self.emitter.start(&self.func.expressions);
         }
-        self.func.expressions.append(expr, self.span)
+        let written_as_name = outside_ranges || matches!(expr, Expression::Load { .. });
+        let depth = if written_as_name {
+            0
+        } else {
+            super::check::operands(&expr)
+                .unwrap_or_default()
+                .iter()
+                .map(|operand| self.inline_depth.get(operand.index()).copied().unwrap_or(0))
+                .max()
+                .unwrap_or(0)
+                + 1
+        };
+        let handle = self.func.expressions.append(expr, self.span);
+        self.inline_depth.resize(self.func.expressions.len(), 0);
+        if depth > MAX_INLINE_DEPTH {
+            self.name(handle, CHAIN_NAME);
+        } else if let Some(slot) = self.inline_depth.get_mut(handle.index()) {
+            *slot = depth;
+        }
+        handle
     }
 
     /// Closes the running emit range, if any, into the current block.
@@ -187,8 +217,16 @@ impl<'t> FnBuilder<'t> {
             .expressions
             .try_get(expr)
             .is_ok_and(|e| !e.needs_pre_emit() && !matches!(e, Expression::CallResult(_)));
-        if bindable && !name.is_empty() && !self.func.named_expressions.contains_key(&expr) {
+        let unnamed = self
+            .func
+            .named_expressions
+            .get(&expr)
+            .is_none_or(|existing| existing == CHAIN_NAME);
+        if bindable && !name.is_empty() && unnamed {
             self.func.named_expressions.insert(expr, name.to_string());
+            if let Some(slot) = self.inline_depth.get_mut(expr.index()) {
+                *slot = 0;
+            }
         }
     }
 

@@ -31,7 +31,7 @@ fn error(function: &Function, message: String) -> WgslError {
 }
 
 /// The operands of the expression kinds this back end produces.
-fn operands(expr: &Expression) -> Option<Vec<Handle<Expression>>> {
+pub(super) fn operands(expr: &Expression) -> Option<Vec<Handle<Expression>>> {
     use Expression as E;
     Some(match expr {
         E::Literal(_)
@@ -235,5 +235,98 @@ impl<'f> Checker<'f> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+    use naga::{Literal, Span};
+
+    /// `fn f() -> f32 { return 1.0 + 2.0; }` with the addition's emit
+    /// statement chosen by the caller.
+    fn function(
+        emit: impl FnOnce(&mut Function, Handle<Expression>) -> Option<Statement>,
+    ) -> Function {
+        let mut types = naga::UniqueArena::new();
+        let f32_ty = types.insert(
+            naga::Type {
+                name: None,
+                inner: naga::TypeInner::Scalar(naga::Scalar::F32),
+            },
+            Span::UNDEFINED,
+        );
+        let mut f = Function {
+            name: Some("f".into()),
+            result: Some(naga::FunctionResult {
+                ty: f32_ty,
+                binding: None,
+            }),
+            ..Function::default()
+        };
+        let one = f
+            .expressions
+            .append(Expression::Literal(Literal::F32(1.0)), Span::UNDEFINED);
+        let two = f
+            .expressions
+            .append(Expression::Literal(Literal::F32(2.0)), Span::UNDEFINED);
+        let sum = f.expressions.append(
+            Expression::Binary {
+                op: naga::BinaryOperator::Add,
+                left: one,
+                right: two,
+            },
+            Span::UNDEFINED,
+        );
+        if let Some(statement) = emit(&mut f, sum) {
+            f.body.push(statement, Span::UNDEFINED);
+        }
+        f.body
+            .push(Statement::Return { value: Some(sum) }, Span::UNDEFINED);
+        f
+    }
+
+    #[test]
+    fn accepts_a_well_emitted_function() {
+        let f = function(|f, _| Some(Statement::Emit(f.expressions.range_from(2))));
+        check_function(&f).unwrap();
+    }
+
+    #[test]
+    fn rejects_an_unemitted_expression() {
+        let f = function(|_, _| None);
+        let error = check_function(&f).unwrap_err();
+        assert!(error.to_string().contains("not in scope"), "{error}");
+    }
+
+    #[test]
+    fn rejects_an_emitted_literal() {
+        let f = function(|f, _| Some(Statement::Emit(f.expressions.range_from(0))));
+        let error = check_function(&f).unwrap_err();
+        assert!(error.to_string().contains("must not be emitted"), "{error}");
+    }
+
+    #[test]
+    fn rejects_use_outside_the_emitting_block() {
+        let f = function(|f, _| {
+            let mut inner = Block::new();
+            inner.push(
+                Statement::Emit(f.expressions.range_from(2)),
+                Span::UNDEFINED,
+            );
+            Some(Statement::Block(inner))
+        });
+        let error = check_function(&f).unwrap_err();
+        assert!(error.to_string().contains("not in scope"), "{error}");
+    }
+
+    #[test]
+    fn rejects_a_missing_return() {
+        let mut f = function(|f, _| Some(Statement::Emit(f.expressions.range_from(2))));
+        let emit_only: Vec<Statement> = f.body.iter().take(1).cloned().collect();
+        f.body = Block::from_vec(emit_only);
+        let error = check_function(&f).unwrap_err();
+        assert!(error.to_string().contains("return"), "{error}");
     }
 }

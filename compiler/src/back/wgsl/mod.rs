@@ -106,8 +106,8 @@ impl fmt::Display for Target {
     }
 }
 
-/// How to build the module.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// How to build the module (default: no prefix, group 0, binding 0, no kernel).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Options {
     /// Prepended to every exported name: empty or an identifier without `__`.
     pub prefix: String,
@@ -119,18 +119,6 @@ pub struct Options {
     pub bake_kernel: bool,
     /// The source file's name, for the header comment.
     pub source_name: String,
-}
-
-impl Default for Options {
-    fn default() -> Self {
-        Options {
-            prefix: String::new(),
-            group: 0,
-            binding: 0,
-            bake_kernel: false,
-            source_name: String::new(),
-        }
-    }
 }
 
 /// Everything that can go wrong in this back end. Each carries a message.
