@@ -9,6 +9,7 @@ use naga::{Expression, FunctionArgument, MathFunction, ScalarKind, Statement};
 
 use super::WgslError;
 use super::builder::{Expr, FnBuilder, Types};
+use super::helpers::{Helper, HelperMap};
 use crate::ir::{self, BinaryOp, Builtin, ExprKind, Type, UnaryOp};
 
 /// Module-level things functions refer to.
@@ -17,6 +18,8 @@ pub(super) struct Globals {
     pub params: Option<(naga::Handle<naga::GlobalVariable>, Vec<Type>)>,
     /// `fn hash_round(state: u32) -> u32`, present when some function hashes.
     pub hash_round: Option<naga::Handle<naga::Function>>,
+    /// Helper functions by operation and width (see `helpers.rs`).
+    pub helpers: HelperMap,
     /// Names IR locals must not take (see `super::avoid_reserved`).
     pub reserved_names: Vec<String>,
 }
@@ -112,6 +115,37 @@ impl Lowerer<'_, '_> {
             .copied()
             .flatten()
             .ok_or_else(|| self.malformed(format!("expression {} used before its Eval", id.0)))
+    }
+
+    /// Calls the helper for `helper` at `width`, or inlines it when the
+    /// module has none (the pre-scan in `helpers::needed` missed it).
+    fn helper(&mut self, helper: Helper, width: usize, args: &[Expr]) -> Result<Expr, WgslError> {
+        let x = args.first().copied().ok_or_else(|| WgslError::Internal {
+            message: "helper call without operands".into(),
+        })?;
+        let y = args.get(1).copied().unwrap_or(x);
+        if let Some(&function) = self.globals.helpers.get(&(helper, width)) {
+            return self
+                .b
+                .call(function, args.to_vec(), true)
+                .ok_or_else(|| WgslError::Internal {
+                    message: "helper call without a result".into(),
+                });
+        }
+        let b = &mut self.b;
+        Ok(match helper {
+            Helper::Sin => b.sin(x, width),
+            Helper::Cos => b.cos(x, width),
+            Helper::Tan => b.tan(x, width),
+            Helper::Asin => b.asin(x, width),
+            Helper::Acos => b.acos(x, width),
+            Helper::Atan => b.atan(x, width),
+            Helper::Atan2 => b.atan2(x, y, width),
+            Helper::Pow => b.pow(x, y, width),
+            Helper::IntDiv => b.int_div(x, y),
+            Helper::IntMod => b.int_mod(x, y),
+            Helper::FloatToInt => b.float_to_int(x),
+        })
     }
 
     fn local(&self, id: ir::LocalId) -> Result<Expr, WgslError> {
@@ -352,9 +386,9 @@ impl Lowerer<'_, '_> {
             BinaryOp::Add => self.b.add(a, b),
             BinaryOp::Sub => self.b.sub(a, b),
             BinaryOp::Mul => self.b.mul(a, b),
-            BinaryOp::Div if is_int => self.b.int_div(a, b),
+            BinaryOp::Div if is_int => self.helper(Helper::IntDiv, 1, &[a, b])?,
             BinaryOp::Div => self.b.div(a, b),
-            BinaryOp::Mod if is_int => self.b.int_mod(a, b),
+            BinaryOp::Mod if is_int => self.helper(Helper::IntMod, 1, &[a, b])?,
             BinaryOp::Mod => self.b.float_mod(a, b),
             BinaryOp::Eq => self.b.eq(a, b),
             BinaryOp::Ne => self.b.ne(a, b),
@@ -373,7 +407,7 @@ impl Lowerer<'_, '_> {
         Ok(match (from, to) {
             _ if from == to => value,
             (Type::Int, Type::Float) => self.b.convert(value, ScalarKind::Float),
-            (Type::Float, Type::Int) => self.b.float_to_int(value),
+            (Type::Float, Type::Int) => self.helper(Helper::FloatToInt, 1, &[value])?,
             (Type::Bool, Type::Float) => self.b.bool_to_float(value),
             (Type::Bool, Type::Int) => self.b.bool_to_int(value),
             _ => {
@@ -403,6 +437,9 @@ impl Lowerer<'_, '_> {
             .iter()
             .map(|&a| self.value(a))
             .collect::<Result<Vec<_>, _>>()?;
+        if let Some(helper) = Helper::of_builtin(builtin) {
+            return self.helper(helper, width, &operands);
+        }
         let x = operands[0];
         let y = operands.get(1).copied().unwrap_or(x);
         let z = operands.get(2).copied().unwrap_or(x);
@@ -454,14 +491,6 @@ impl Lowerer<'_, '_> {
             Builtin::Exp2 => b.math1(MathFunction::Exp2, x),
             Builtin::Log => b.math1(MathFunction::Log, x),
             Builtin::Log2 => b.math1(MathFunction::Log2, x),
-            Builtin::Pow => b.pow(x, y, width),
-            Builtin::Sin => b.sin(x, width),
-            Builtin::Cos => b.cos(x, width),
-            Builtin::Tan => b.tan(x, width),
-            Builtin::Asin => b.asin(x, width),
-            Builtin::Acos => b.acos(x, width),
-            Builtin::Atan => b.atan(x, width),
-            Builtin::Atan2 => b.atan2(x, y, width),
             Builtin::Sinh => b.math1(MathFunction::Sinh, x),
             Builtin::Cosh => b.math1(MathFunction::Cosh, x),
             Builtin::Tanh => b.tanh(x, width),
@@ -477,6 +506,18 @@ impl Lowerer<'_, '_> {
             Builtin::Cross if operand_ty == Type::Vec3 => b.cross(x, y)?,
             Builtin::Cross => {
                 return Err(self.malformed(format!("cross of {operand_ty}")));
+            }
+            Builtin::Sin
+            | Builtin::Cos
+            | Builtin::Tan
+            | Builtin::Asin
+            | Builtin::Acos
+            | Builtin::Atan
+            | Builtin::Atan2
+            | Builtin::Pow => {
+                return Err(WgslError::Internal {
+                    message: format!("{} has a helper", builtin.name()),
+                });
             }
             Builtin::Hash | Builtin::Hash2 | Builtin::Hash3 => {
                 let channels = result_ty.width();

@@ -37,6 +37,7 @@
 
 mod builder;
 mod check;
+mod helpers;
 mod kernel;
 mod layout;
 mod lower;
@@ -395,10 +396,21 @@ pub fn to_naga(module: &ir::Module, opts: &Options) -> Result<naga::Module, Wgsl
     } else {
         None
     };
+    let mut helper_map = helpers::HelperMap::new();
+    for (helper, width) in helpers::needed(module) {
+        let function = helpers::build(&types, helper, width, &opts.prefix)?;
+        helper_map.insert(
+            (helper, width),
+            out.functions.append(function, Span::UNDEFINED),
+        );
+    }
+    let mut reserved_names = names.all();
+    reserved_names.extend(helpers::Helper::all_names(&opts.prefix));
     let globals = lower::Globals {
         params,
         hash_round,
-        reserved_names: names.all(),
+        helpers: helper_map,
+        reserved_names,
     };
 
     let height = lower::lower_function(&types, &globals, &module.height, names.height.clone())?;
@@ -500,7 +512,7 @@ pub fn header(module: &ir::Module, target: Target, opts: &Options) -> String {
         for (param, offset) in module.params.iter().zip(&layout.offsets) {
             let range = param
                 .range
-                .map(|(lo, hi)| format!(" in {lo}..{hi}"))
+                .map(|(lo, hi)| format!(" in {}..{}", lo as f32, hi as f32))
                 .unwrap_or_default();
             let stored = if param.ty == ir::Type::Bool {
                 " (stored as u32 0/1)"
