@@ -75,9 +75,18 @@ pub fn builtin_sigs(name: &str) -> Option<Vec<Sig>> {
         B::Clamp => componentwise(c, 3, true),
         B::Mix | B::Smoothstep | B::Fma => componentwise(c, 3, false),
         B::Step | B::Pow | B::Atan2 => componentwise(c, 2, false),
-        B::Dot => FLOATS.iter().map(|&t| fixed(c, &[t, t], Type::Float)).collect(),
-        B::Length => FLOATS.iter().map(|&t| fixed(c, &[t], Type::Float)).collect(),
-        B::Distance => FLOATS.iter().map(|&t| fixed(c, &[t, t], Type::Float)).collect(),
+        B::Dot => FLOATS
+            .iter()
+            .map(|&t| fixed(c, &[t, t], Type::Float))
+            .collect(),
+        B::Length => FLOATS
+            .iter()
+            .map(|&t| fixed(c, &[t], Type::Float))
+            .collect(),
+        B::Distance => FLOATS
+            .iter()
+            .map(|&t| fixed(c, &[t, t], Type::Float))
+            .collect(),
         B::Normalize => FLOATS.iter().map(|&t| fixed(c, &[t], t)).collect(),
         B::Cross => vec![fixed(c, &[Type::Vec3, Type::Vec3], Type::Vec3)],
         B::Hash | B::Hash2 | B::Hash3 => {
@@ -98,11 +107,10 @@ pub fn builtin_sigs(name: &str) -> Option<Vec<Sig>> {
 
 /// The cost of passing `arg` for a parameter of type `param`, or `None`.
 pub fn arg_cost(arg: ArgInfo, param: Type, splat: bool) -> Option<u32> {
+    let splat_float = splat && param.is_vector() && arg.ty == Type::Float;
     if arg.ty == param {
         Some(0)
-    } else if param == Type::Float && arg.int_const {
-        Some(1)
-    } else if splat && param.is_vector() && arg.ty == Type::Float {
+    } else if (param == Type::Float && arg.int_const) || splat_float {
         Some(1)
     } else if splat && param.is_vector() && arg.int_const {
         Some(2)
