@@ -154,7 +154,9 @@ fn every_program_matches_the_interpreter_on_the_gpu() {
                     if std::env::var_os("WRINKLE_SHOW_LOOSE").is_some() {
                         eprintln!("{name} value {k} at {point:?}: GPU {g}, interpreter {w}");
                     }
-                    if !((g - w).abs() <= 1e-3 * scale) {
+                    // Also catches NaN on one side only.
+                    let near = (g - w).abs() <= 1e-3 * scale;
+                    if !near {
                         outliers.push(format!(
                             "  value {k} at {point:?}: GPU {g}, interpreter {w}"
                         ));
