@@ -199,11 +199,7 @@ fn bake_kernel_matches_the_cpu_formula() {
     // Not multiples of the 8x8 workgroup, so the bounds check matters.
     let (width, height, scale) = (37u32, 23u32, 2.5f32);
     for directx in [false, true] {
-        let mut config = Vec::new();
-        config.extend(width.to_le_bytes());
-        config.extend(height.to_le_bytes());
-        config.extend(scale.to_le_bytes());
-        config.extend(u32::from(directx).to_le_bytes());
+        let config = wgsl::bake_config_bytes(width, height, scale, directx);
         let pixels = u64::from(width * height);
         let groups = vec![vec![
             (opts.binding, Resource::Uniform(&params_bytes)),

@@ -258,6 +258,34 @@ fn probe_module(
     }
 }
 
+/// `for i in int(u)..int(v)`: the iteration count, the wrapping sum of
+/// `i` and the last `i` (0 when none), as floats.
+fn counting_loop(b: &mut FnBuilder) -> [ExprId; 3] {
+    let (start, end) = ints(b);
+    let count = b.local("count", Type::Int);
+    let sum = b.local("sum", Type::Int);
+    let last = b.local("last", Type::Int);
+    let zero = b.i(0);
+    for local in [count, sum, last] {
+        b.store(local, zero);
+    }
+    b.for_("i", start, end, |b, i| {
+        let i = b.load(i);
+        let current = b.load(count);
+        let one = b.i(1);
+        let next = b.add(current, one);
+        b.store(count, next);
+        let partial = b.load(sum);
+        let total = b.add(partial, i);
+        b.store(sum, total);
+        b.store(last, i);
+    });
+    [count, sum, last].map(|local| {
+        let value = b.load(local);
+        as_float(b, value)
+    })
+}
+
 fn ints(b: &mut FnBuilder) -> (ExprId, ExprId) {
     let u = b.u();
     let v = b.v();
@@ -434,6 +462,70 @@ pub fn semantic_probes() -> Vec<Probe> {
             },
             exact: [false; 7],
             points: trig_points(),
+        },
+        // Loop trip counts, `clamp(b - a, 0, 1024)` without i32 overflow.
+        Probe {
+            module: probe_module(
+                |b| {
+                    let [count, _, _] = counting_loop(b);
+                    count
+                },
+                |b| counting_loop(b),
+                |b| {
+                    let (a, _) = ints(b);
+                    let n = b.local("n", Type::Int);
+                    let zero = b.i(0);
+                    b.store(n, zero);
+                    let three = b.i(3);
+                    b.for_("i", zero, three, |b, i| {
+                        let start = b.load(i);
+                        b.for_("j", start, a, |b, _| {
+                            let current = b.load(n);
+                            let one = b.i(1);
+                            let next = b.add(current, one);
+                            b.store(n, next);
+                        });
+                    });
+                    let n = b.load(n);
+                    let n = as_float(b, n);
+                    let zero = b.f(0.0);
+                    [n, zero, zero]
+                },
+            ),
+            reference: |u, v| {
+                let (a, b) = (numeric::float_to_int(u), numeric::float_to_int(v));
+                let trips = |a: i32, b: i32| (i64::from(b) - i64::from(a)).clamp(0, 1024) as i32;
+                let count = trips(a, b);
+                let (mut sum, mut last) = (0i32, 0i32);
+                for k in 0..count {
+                    sum = sum.wrapping_add(a.wrapping_add(k));
+                    last = a.wrapping_add(k);
+                }
+                let nested: i32 = (0..3).map(|i| trips(i, a)).sum();
+                [
+                    count as f32,
+                    count as f32,
+                    sum as f32,
+                    last as f32,
+                    nested as f32,
+                    0.0,
+                    0.0,
+                ]
+            },
+            exact: [true; 7],
+            points: vec![
+                [i32::MIN as f32, 3e9],
+                [3e9, 3e9],
+                [-2147483648.0, -2147483520.0],
+                [2147483520.0, 3e9],
+                [0.0, 2000.0],
+                [5.0, 3.0],
+                [-3.0, 4.0],
+                [7.0, 7.0],
+                [2.0, -5.0],
+                [1500.0, -1500.0],
+                [f32::NAN, 10.0],
+            ],
         },
         // Exponentials and logarithms (the targets' builtins).
         Probe {

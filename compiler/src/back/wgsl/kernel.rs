@@ -119,6 +119,17 @@ pub struct BakeBindings {
     pub normals: u32,
 }
 
+/// The bytes of the bake kernel's config uniform:
+/// `width: u32, height: u32, scale: f32, convention: u32` (0 OpenGL, 1 DirectX).
+pub fn bake_config_bytes(width: u32, height: u32, scale: f32, directx: bool) -> [u8; 16] {
+    let mut bytes = [0u8; 16];
+    let words = [width, height, scale.to_bits(), u32::from(directx)];
+    for (chunk, word) in bytes.chunks_exact_mut(4).zip(words) {
+        chunk.copy_from_slice(&word.to_le_bytes());
+    }
+    bytes
+}
+
 /// The bake kernel's workgroup size; dispatch `ceil(W/8) x ceil(H/8) x 1`.
 pub const BAKE_WORKGROUP_SIZE: [u32; 3] = [8, 8, 1];
 

@@ -49,7 +49,7 @@ use std::fmt;
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 use naga::{AddressSpace, GlobalVariable, ResourceBinding, Span, StructMember, Type, TypeInner};
 
-pub use kernel::{BAKE_WORKGROUP_SIZE, BakeBindings};
+pub use kernel::{BAKE_WORKGROUP_SIZE, BakeBindings, bake_config_bytes};
 pub use layout::{ParamsLayout, pack_params, params_layout};
 
 use crate::ir;
