@@ -30,10 +30,19 @@
 //! number (groups flattened); HLSL (SM 5.1) uses `register(bB, spaceG)`;
 //! MSL 2.0; SPIR-V 1.0 with `DescriptorSet = G`, `Binding = B`.
 //!
-//! # Semantics
+//! # Semantics and precision
 //! Every operation follows the language, not WGSL's builtins: see
-//! `semantics.rs`. Loops run `clamp(end - start, 0, 1024)` times, the
-//! difference taken in u32 so that no i32 overflow can occur.
+//! `semantics.rs` (select-based min/max, half-away round, floored integer
+//! `/` and `%`, saturating `int()`, C `pow`, bit-exact lattice hash). Loops
+//! run `clamp(end - start, 0, 1024)` times, the difference taken in u32 so
+//! that no i32 overflow can occur. `sin cos tan asin acos atan atan2` are
+//! Cephes polynomials (`trig.rs`): WGSL only promises 2^-11 absolute and
+//! 4096 ulp for the builtins. `exp exp2 log log2 sqrt sinh cosh` and the
+//! magnitude in `pow` use the target's builtins. The heavier operations are
+//! helper functions (`wrinkle_sin`, `wrinkle_vec3_pow`, `wrinkle_div`, …,
+//! prefixed like the exports). Drivers may fuse `a*b + c`, so results differ
+//! from the interpreter by rounding, amplified where a program is
+//! ill-conditioned (cancelling sums, domain warping).
 
 mod builder;
 mod check;
