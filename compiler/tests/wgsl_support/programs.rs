@@ -470,7 +470,7 @@ pub fn semantic_probes() -> Vec<Probe> {
                     let [count, _, _] = counting_loop(b);
                     count
                 },
-                |b| counting_loop(b),
+                counting_loop,
                 |b| {
                     let (a, _) = ints(b);
                     let n = b.local("n", Type::Int);
