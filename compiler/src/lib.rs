@@ -16,6 +16,7 @@
 //! assert_eq!(grad, [0.125, 0.25, 0.5]);
 //! ```
 
+pub mod back;
 pub mod diag;
 pub mod front;
 pub mod interp;
