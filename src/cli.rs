@@ -31,8 +31,45 @@ enum Format {
     Json,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum TargetArg {
+    Wgsl,
+    Glsl,
+    Hlsl,
+    Msl,
+    Spv,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Kernel {
+    /// A compute entry point writing height and normal maps.
+    Bake,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Compile to WGSL (or GLSL, HLSL, MSL, SPIR-V) through naga.
+    Compile {
+        /// The `.bump` file (`-` reads standard input).
+        file: String,
+        #[arg(long, value_enum, default_value = "wgsl")]
+        target: TargetArg,
+        /// Prefix every exported name (several shaders in one module).
+        #[arg(long, default_value = "")]
+        prefix: String,
+        /// Add a compute entry point.
+        #[arg(long, value_enum)]
+        kernel: Option<Kernel>,
+        /// Bind group of the params uniform (and the bake resources).
+        #[arg(long, default_value_t = 0)]
+        group: u32,
+        /// Binding of the params uniform; the bake kernel uses the next three.
+        #[arg(long, default_value_t = 0)]
+        binding: u32,
+        /// Output file (`-` for standard output, the default).
+        #[arg(short = 'o', long = "output", default_value = "-")]
+        output: PathBuf,
+    },
     /// Check a file and print its diagnostics.
     Check {
         /// The `.bump` file (`-` reads standard input).
@@ -85,6 +122,15 @@ pub fn run() -> i32 {
         }
     };
     let result = match cli.command {
+        Command::Compile {
+            file,
+            target,
+            prefix,
+            kernel,
+            group,
+            binding,
+            output,
+        } => compile(&file, target, prefix, kernel, group, binding, &output),
         Command::Check { file, emit, format } => check(&file, emit, format),
         Command::Eval {
             file,
@@ -198,6 +244,40 @@ fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> 
     }
 }
 
+fn compile(
+    file: &str,
+    target: TargetArg,
+    prefix: String,
+    kernel: Option<Kernel>,
+    group: u32,
+    binding: u32,
+    output: &Path,
+) -> Result<(), Failure> {
+    use wrinkle_compiler::back::wgsl;
+    let compiled = compile_file(file)?;
+    let target = match target {
+        TargetArg::Wgsl => wgsl::Target::Wgsl,
+        TargetArg::Glsl => wgsl::Target::Glsl,
+        TargetArg::Hlsl => wgsl::Target::Hlsl,
+        TargetArg::Msl => wgsl::Target::Msl,
+        TargetArg::Spv => wgsl::Target::Spv,
+    };
+    let opts = wgsl::Options {
+        prefix,
+        group,
+        binding,
+        bake_kernel: kernel == Some(Kernel::Bake),
+        source_name: if file == "-" {
+            "<stdin>".to_string()
+        } else {
+            file.to_string()
+        },
+    };
+    let bytes =
+        wgsl::write(&compiled.module, target, &opts).map_err(|e| Failure(format!("error: {e}")))?;
+    write_atomically(output, &bytes)
+}
+
 fn parse_point(text: &str) -> Result<(f32, f32), Failure> {
     let bad = || {
         Failure(format!(
@@ -294,7 +374,6 @@ fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a
 /// rename, so a failed run never leaves a truncated output. `-` is stdout.
-#[allow(dead_code)]
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     if path == Path::new("-") {
         return write_stdout(bytes);

@@ -187,3 +187,76 @@ fn missing_files_and_bad_points_are_user_errors() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("expected U,V"));
 }
+
+#[test]
+fn compile_writes_validated_wgsl_and_binary_spirv_atomically() {
+    let dir = std::env::temp_dir().join(format!("wrinkle-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wgsl_path = dir.join("ripples.wgsl");
+    let o = wrinkle(
+        &[
+            "compile",
+            "examples/ripples.bump",
+            "--target",
+            "wgsl",
+            "--prefix",
+            "rip_",
+            "--kernel",
+            "bake",
+            "-o",
+            wgsl_path.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&wgsl_path).unwrap();
+    for needle in [
+        "fn rip_height(",
+        "fn rip_height_grad(",
+        "fn rip_bump_normal(",
+        "fn rip_albedo(",
+        "@compute",
+        "@group(0) @binding(0)",
+    ] {
+        assert!(text.contains(needle), "{needle} missing");
+    }
+    let spv_path = dir.join("ripples.spv");
+    let o = wrinkle(
+        &[
+            "compile",
+            "examples/ripples.bump",
+            "--target",
+            "spv",
+            "-o",
+            spv_path.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let spv = std::fs::read(&spv_path).unwrap();
+    assert_eq!(
+        &spv[..4],
+        &0x0723_0203u32.to_le_bytes(),
+        "SPIR-V magic number"
+    );
+    // A failing compile leaves no output behind.
+    let bad = dir.join("bad.wgsl");
+    let o = wrinkle(
+        &["compile", "-", "-o", bad.to_str().unwrap()],
+        Some("fn height(u: float) -> float { return u; }"),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!bad.exists());
+    let o = wrinkle(
+        &[
+            "compile",
+            "examples/ripples.bump",
+            "-o",
+            "/no/such/dir/x.wgsl",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
