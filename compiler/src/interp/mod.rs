@@ -8,34 +8,34 @@
 //! methods, so this module *defines* what the JIT and WGSL must approximate.
 //!
 //! Design for speed (tests evaluate millions of points): [`Interpreter`]
-//! validates once, then keeps one [`Value`] slot per [`ExprId`] and one per
-//! local, reused across calls; statements run from an explicit work stack (no
-//! recursion, so no stack overflow on deeply nested IR) and builtin operands
-//! are gathered into a stack array, so nothing allocates per expression.
+//! validates once, so evaluation can trust every type in the IR. It keeps
+//! one untyped 16-byte slot per [`ExprId`] and per local (see `slot.rs`),
+//! reused across calls; statements run from an explicit work stack (no
+//! recursion, so no stack overflow on deeply nested IR); nothing allocates
+//! per expression. [`Value`] is the typed face of a slot at the API.
 //!
-//! The scalar operations ([`eval_unary`], [`eval_binary`], [`eval_convert`],
+//! The operations ([`eval_unary`], [`eval_binary`], [`eval_convert`],
 //! [`eval_builtin`]) are public so constant folding computes exactly what the
-//! program would at run time.
+//! program would at run time: they run the same slot code as the interpreter.
 
+mod slot;
 #[cfg(test)]
 pub(crate) mod testing;
 #[cfg(test)]
 mod tests;
 
+use std::cell::Cell;
 use std::fmt;
 
 use crate::ir::print::{binary_op_name, unary_op_name};
 use crate::ir::{
-    BinaryOp, Builtin, ConstValue, ExprId, ExprKind, Function, LocalId, MAX_LOOP_ITERATIONS,
-    ParamValues, Stmt, Type, UnaryOp,
+    BinaryOp, Builtin, ConstValue, ExprId, ExprKind, Function, Literal, LocalId,
+    MAX_LOOP_ITERATIONS, ParamValues, Stmt, Type, UnaryOp,
 };
-use crate::numeric;
 use crate::valid::{self, ValidationError};
+use slot::Slot;
 
-/// `radians(x) = x * RADIANS_PER_DEGREE`: π/180 rounded once to f32.
-pub const RADIANS_PER_DEGREE: f32 = (std::f64::consts::PI / 180.0) as f32;
-/// `degrees(x) = x * DEGREES_PER_RADIAN`: 180/π rounded once to f32.
-pub const DEGREES_PER_RADIAN: f32 = (180.0 / std::f64::consts::PI) as f32;
+pub use slot::{DEGREES_PER_RADIAN, RADIANS_PER_DEGREE};
 
 /// A run-time value of any language type.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,11 +99,11 @@ impl Value {
         }
     }
 
-    pub fn from_literal(literal: crate::ir::Literal) -> Value {
+    pub fn from_literal(literal: Literal) -> Value {
         match literal {
-            crate::ir::Literal::Bool(b) => Value::Bool(b),
-            crate::ir::Literal::Int(i) => Value::Int(i),
-            crate::ir::Literal::Float(x) => Value::Float(x),
+            Literal::Bool(b) => Value::Bool(b),
+            Literal::Int(i) => Value::Int(i),
+            Literal::Float(x) => Value::Float(x),
         }
     }
 
@@ -243,6 +243,32 @@ fn operands_error(op: &'static str, found: &[Value]) -> InterpError {
     }
 }
 
+impl Value {
+    fn to_slot(self) -> Slot {
+        match self {
+            Value::Bool(b) => Slot::boolean(b),
+            Value::Int(i) => Slot::int(i),
+            Value::Float(x) => Slot::float(x),
+            Value::Vec2([x, y]) => Slot::from_floats([x, y, 0.0, 0.0]),
+            Value::Vec3([x, y, z]) => Slot::from_floats([x, y, z, 0.0]),
+            Value::Vec4(v) => Slot::from_floats(v),
+        }
+    }
+
+    /// The value of type `ty` a slot holds.
+    fn from_slot(slot: Slot, ty: Type) -> Value {
+        let [x, y, z, w] = slot.floats();
+        match ty {
+            Type::Bool => Value::Bool(slot.as_bool()),
+            Type::Int => Value::Int(slot.as_i32()),
+            Type::Float => Value::Float(x),
+            Type::Vec2 => Value::Vec2([x, y]),
+            Type::Vec3 => Value::Vec3([x, y, z]),
+            Type::Vec4 => Value::Vec4([x, y, z, w]),
+        }
+    }
+}
+
 /// Evaluates `function` once. For many points build an [`Interpreter`]
 /// instead: this validates the function on every call.
 pub fn eval(
@@ -270,16 +296,20 @@ enum Work<'a> {
 /// A validated function ready for repeated evaluation without re-allocation.
 pub struct Interpreter<'a> {
     function: &'a Function,
+    /// Each expression's type, by [`ExprId`] (a compact copy of `exprs[i].ty`).
+    types: Vec<Type>,
     /// Param values by param index.
-    params: Vec<Value>,
+    params: Vec<Slot>,
+    /// This call's arguments.
+    args: Vec<Slot>,
     /// The current value of each expression, by [`ExprId`].
-    values: Vec<Value>,
-    /// The current value of each local, by [`LocalId`].
-    locals: Vec<Value>,
-    /// Each local's zero, to reset `locals` before every call (so a read
-    /// before any store is deterministic).
-    local_zeros: Vec<Value>,
+    values: Vec<Slot>,
+    /// The current value of each local, by [`LocalId`]; reset to zero before
+    /// every call so a read before any store is deterministic.
+    locals: Vec<Slot>,
     work: Vec<Work<'a>>,
+    /// The first malformed-IR fault of the current call.
+    fault: Cell<Option<Fault>>,
 }
 
 impl<'a> Interpreter<'a> {
@@ -317,14 +347,15 @@ impl<'a> Interpreter<'a> {
                 }
             }
         }
-        let local_zeros: Vec<Value> = function.locals.iter().map(|l| Value::zero(l.ty)).collect();
         Ok(Interpreter {
             function,
-            params: param_values,
-            values: function.exprs.iter().map(|e| Value::zero(e.ty)).collect(),
-            locals: local_zeros.clone(),
-            local_zeros,
+            types: function.exprs.iter().map(|e| e.ty).collect(),
+            params: param_values.iter().map(|v| v.to_slot()).collect(),
+            args: Vec::with_capacity(function.args.len()),
+            values: vec![Slot::default(); function.exprs.len()],
+            locals: vec![Slot::default(); function.locals.len()],
             work: Vec::new(),
+            fault: Cell::new(None),
         })
     }
 
@@ -341,6 +372,7 @@ impl<'a> Interpreter<'a> {
                 found: args.len(),
             });
         }
+        self.args.clear();
         for (index, (arg, (_, ty))) in args.iter().zip(&function.args).enumerate() {
             if arg.ty() != *ty {
                 return Err(InterpError::ArgType {
@@ -349,13 +381,15 @@ impl<'a> Interpreter<'a> {
                     found: arg.ty(),
                 });
             }
+            self.args.push(arg.to_slot());
         }
-        self.locals.copy_from_slice(&self.local_zeros);
+        self.locals.fill(Slot::default());
+        self.fault.set(None);
         self.work.clear();
         self.work.push(Work::Stmts(&function.body));
         while let Some(work) = self.work.pop() {
             match work {
-                Work::Stmts(stmts) => self.run_stmts(stmts, args)?,
+                Work::Stmts(stmts) => self.run_stmts(stmts),
                 Work::Loop {
                     counter,
                     next,
@@ -364,7 +398,7 @@ impl<'a> Interpreter<'a> {
                 } => {
                     if next < end {
                         // `start <= next < end <= i32::MAX`, so this never truncates.
-                        self.store(counter, Value::Int(next as i32))?;
+                        self.store(counter, Slot::int(next as i32));
                         self.work.push(Work::Loop {
                             counter,
                             next: next + 1,
@@ -376,29 +410,23 @@ impl<'a> Interpreter<'a> {
                 }
             }
         }
-        self.value(function.result)
+        let result = self.slot(function.result);
+        match self.fault.get() {
+            Some(fault) => Err(fault.into_error()),
+            None => Ok(Value::from_slot(result, function.ret_ty)),
+        }
     }
 
     /// Runs straight-line statements until the end or a nested block, which is
     /// pushed (after the remaining statements) onto the work stack.
-    fn run_stmts(&mut self, mut stmts: &'a [Stmt], args: &[Value]) -> Result<(), InterpError> {
+    fn run_stmts(&mut self, mut stmts: &'a [Stmt]) {
         while let Some((stmt, rest)) = stmts.split_first() {
             stmts = rest;
             match stmt {
-                Stmt::Eval(id) => {
-                    let v = self.eval_expr(*id, args).map_err(|error| InterpError::At {
-                        expr: *id,
-                        error: Box::new(error),
-                    })?;
-                    let slot = self
-                        .values
-                        .get_mut(id.index())
-                        .ok_or_else(|| bad_expr(*id))?;
-                    *slot = v;
-                }
+                Stmt::Eval(id) => self.eval_expr(*id),
                 Stmt::Store { local, value } => {
-                    let v = self.value(*value)?;
-                    self.store(*local, v)?;
+                    let v = self.slot(*value);
+                    self.store(*local, v);
                 }
                 Stmt::If {
                     cond,
@@ -406,14 +434,14 @@ impl<'a> Interpreter<'a> {
                     reject,
                     ..
                 } => {
-                    let taken = match self.value(*cond)? {
-                        Value::Bool(true) => accept,
-                        Value::Bool(false) => reject,
-                        other => return Err(operands_error("if", &[other])),
+                    let taken = if self.slot(*cond).as_bool() {
+                        accept
+                    } else {
+                        reject
                     };
                     self.push_rest(stmts);
                     self.work.push(Work::Stmts(taken));
-                    return Ok(());
+                    return;
                 }
                 Stmt::Loop {
                     counter,
@@ -422,10 +450,8 @@ impl<'a> Interpreter<'a> {
                     body,
                     ..
                 } => {
-                    let (first, last) = match (self.value(*start)?, self.value(*end)?) {
-                        (Value::Int(a), Value::Int(b)) => (i64::from(a), i64::from(b)),
-                        (a, b) => return Err(operands_error("for", &[a, b])),
-                    };
+                    let first = i64::from(self.slot(*start).as_i32());
+                    let last = i64::from(self.slot(*end).as_i32());
                     let count = (last - first).clamp(0, MAX_LOOP_ITERATIONS);
                     self.push_rest(stmts);
                     self.work.push(Work::Loop {
@@ -434,11 +460,10 @@ impl<'a> Interpreter<'a> {
                         end: first + count,
                         body,
                     });
-                    return Ok(());
+                    return;
                 }
             }
         }
-        Ok(())
     }
 
     fn push_rest(&mut self, rest: &'a [Stmt]) {
@@ -447,156 +472,150 @@ impl<'a> Interpreter<'a> {
         }
     }
 
-    fn store(&mut self, local: LocalId, v: Value) -> Result<(), InterpError> {
-        let slot = self
-            .locals
-            .get_mut(local.index())
-            .ok_or_else(|| InterpError::Malformed {
-                message: format!("local l{} out of range", local.0),
-            })?;
-        if slot.ty() != v.ty() {
-            return Err(InterpError::Malformed {
-                message: format!(
-                    "storing {} into local l{} of type {}",
-                    v.ty(),
-                    local.0,
-                    slot.ty()
-                ),
-            });
+    /// Notes malformed IR; the call fails when it ends. (The hot path returns
+    /// plain slots: threading a `Result` through it made LLVM copy slots in
+    /// pieces and stall on store forwarding.)
+    #[cold]
+    fn record(&self, fault: Fault) {
+        if self.fault.get().is_none() {
+            self.fault.set(Some(fault));
         }
-        *slot = v;
-        Ok(())
     }
 
-    #[inline]
-    fn value(&self, id: ExprId) -> Result<Value, InterpError> {
-        self.values
-            .get(id.index())
-            .copied()
-            .ok_or_else(|| bad_expr(id))
+    #[inline(always)]
+    fn faulted<T: Default>(&self, fault: Fault) -> T {
+        self.record(fault);
+        T::default()
     }
 
-    fn eval_expr(&self, id: ExprId, args: &[Value]) -> Result<Value, InterpError> {
-        let expr = self
-            .function
-            .exprs
-            .get(id.index())
-            .ok_or_else(|| bad_expr(id))?;
-        Ok(match &expr.kind {
-            ExprKind::Literal(l) => Value::from_literal(*l),
-            ExprKind::Arg(n) => {
-                args.get(*n as usize)
-                    .copied()
-                    .ok_or_else(|| InterpError::Malformed {
-                        message: format!("argument {n} out of range"),
-                    })?
+    fn store(&mut self, local: LocalId, v: Slot) {
+        match self.locals.get_mut(local.index()) {
+            Some(slot) => *slot = v,
+            None => self.record(Fault::Local(local.0)),
+        }
+    }
+
+    /// The value of `id`. A scalar's slot is read as lane 0 alone: its
+    /// producer may have written only that lane's bytes, and a wider load
+    /// of narrower stores stalls store forwarding.
+    #[inline(always)]
+    fn slot(&self, id: ExprId) -> Slot {
+        match (self.values.get(id.index()), self.types.get(id.index())) {
+            (Some(v), Some(Type::Float | Type::Int | Type::Bool)) => Slot([v.0[0], 0, 0, 0]),
+            (Some(v), Some(_)) => *v,
+            _ => self.faulted(Fault::Expr(id.0)),
+        }
+    }
+
+    /// Stores the value of `id`; a scalar writes lane 0 only (see [`Self::slot`]).
+    #[inline(always)]
+    fn put(&mut self, id: ExprId, v: Slot) {
+        match (self.values.get_mut(id.index()), self.types.get(id.index())) {
+            (Some(slot), Some(Type::Float | Type::Int | Type::Bool)) => slot.0[0] = v.0[0],
+            (Some(slot), Some(_)) => *slot = v,
+            _ => self.record(Fault::Expr(id.0)),
+        }
+    }
+
+    #[inline(always)]
+    fn ty(&self, id: ExprId) -> Type {
+        match self.types.get(id.index()) {
+            Some(t) => *t,
+            None => {
+                self.record(Fault::Expr(id.0));
+                Type::Float
             }
-            ExprKind::Param(n) => {
-                self.params
-                    .get(*n as usize)
-                    .copied()
-                    .ok_or_else(|| InterpError::Param {
-                        index: *n,
-                        message: "no value given".into(),
-                    })?
+        }
+    }
+
+    /// One expression. The function is validated, so operand types are
+    /// trusted; ids are still bounds-checked.
+    #[inline(always)]
+    fn eval_expr(&mut self, id: ExprId) {
+        let v = self.compute(id);
+        self.put(id, v);
+    }
+
+    #[inline(always)]
+    fn compute(&self, id: ExprId) -> Slot {
+        let Some(expr) = self.function.exprs.get(id.index()) else {
+            return self.faulted(Fault::Expr(id.0));
+        };
+        match &expr.kind {
+            ExprKind::Literal(l) => match *l {
+                Literal::Bool(b) => Slot::boolean(b),
+                Literal::Int(i) => Slot::int(i),
+                Literal::Float(x) => Slot::float(x),
+            },
+            ExprKind::Arg(n) => match self.args.get(*n as usize) {
+                Some(v) => *v,
+                None => self.faulted(Fault::Arg(*n)),
+            },
+            ExprKind::Param(n) => match self.params.get(*n as usize) {
+                Some(v) => *v,
+                None => self.faulted(Fault::Param(*n)),
+            },
+            ExprKind::Load(local) => match self.locals.get(local.index()) {
+                Some(v) => *v,
+                None => self.faulted(Fault::Local(local.0)),
+            },
+            ExprKind::Unary(op, x) => slot::unary(*op, self.ty(*x), self.slot(*x)),
+            ExprKind::Binary(op, a, b) => {
+                slot::binary(*op, self.ty(*a), self.slot(*a), self.slot(*b))
             }
-            ExprKind::Load(local) => {
-                self.locals
-                    .get(local.index())
-                    .copied()
-                    .ok_or_else(|| InterpError::Malformed {
-                        message: format!("local l{} out of range", local.0),
-                    })?
-            }
-            ExprKind::Unary(op, x) => eval_unary(*op, self.value(*x)?)?,
-            ExprKind::Binary(op, a, b) => eval_binary(*op, self.value(*a)?, self.value(*b)?)?,
             ExprKind::Select {
                 cond,
                 accept,
                 reject,
-            } => match self.value(*cond)? {
-                Value::Bool(true) => self.value(*accept)?,
-                Value::Bool(false) => self.value(*reject)?,
-                other => return Err(operands_error("select", &[other])),
-            },
-            ExprKind::Splat(x) => match (self.value(*x)?, expr.ty) {
-                (Value::Float(s), Type::Vec2) => Value::Vec2([s; 2]),
-                (Value::Float(s), Type::Vec3) => Value::Vec3([s; 3]),
-                (Value::Float(s), Type::Vec4) => Value::Vec4([s; 4]),
-                (v, _) => return Err(operands_error("splat", &[v])),
-            },
-            ExprKind::Compose(parts) => {
-                let mut components = [0.0f32; 4];
-                if parts.len() > components.len() {
-                    return Err(InterpError::Malformed {
-                        message: format!("compose of {} components", parts.len()),
-                    });
+            } => {
+                if self.slot(*cond).as_bool() {
+                    self.slot(*accept)
+                } else {
+                    self.slot(*reject)
                 }
-                for (slot, part) in components.iter_mut().zip(parts) {
-                    *slot = match self.value(*part)? {
-                        Value::Float(x) => x,
-                        v => return Err(operands_error("compose", &[v])),
-                    };
-                }
-                let v = components
-                    .get(..parts.len())
-                    .and_then(Value::from_components)
-                    .ok_or_else(|| InterpError::Malformed {
-                        message: format!("compose of {} components", parts.len()),
-                    })?;
-                check_result_ty("compose", v, expr.ty)?
             }
-            ExprKind::Extract(v, index) => {
-                let v = self.value(*v)?;
-                match v.components().get(usize::from(*index)) {
-                    Some(x) if v.ty().is_vector() => Value::Float(*x),
-                    _ => {
-                        return Err(InterpError::Malformed {
-                            message: format!("extract of component {index} from {}", v.ty()),
-                        });
+            ExprKind::Splat(x) => Slot([self.slot(*x).0[0]; 4]),
+            ExprKind::Compose(parts) => {
+                if parts.len() > 4 {
+                    return self.faulted(Fault::Shape(id.0));
+                }
+                let mut lanes = [0u32; 4];
+                for (lane, part) in lanes.iter_mut().zip(parts) {
+                    *lane = self.slot(*part).0[0];
+                }
+                Slot(lanes)
+            }
+            ExprKind::Extract(v, index) => match self.slot(*v).lane(*index) {
+                Some(lane) => Slot([lane, 0, 0, 0]),
+                None => self.faulted(Fault::Shape(id.0)),
+            },
+            ExprKind::Swizzle(v, indices) => {
+                if indices.len() > 4 {
+                    return self.faulted(Fault::Shape(id.0));
+                }
+                let source = self.slot(*v);
+                let mut lanes = [0u32; 4];
+                for (lane, index) in lanes.iter_mut().zip(indices) {
+                    match source.lane(*index) {
+                        Some(x) => *lane = x,
+                        None => return self.faulted(Fault::Shape(id.0)),
                     }
                 }
+                Slot(lanes)
             }
-            ExprKind::Swizzle(v, indices) => {
-                let v = self.value(*v)?;
-                let source = v.components();
-                let mut components = [0.0f32; 4];
-                if indices.len() > components.len() {
-                    return Err(InterpError::Malformed {
-                        message: format!("swizzle of {} components", indices.len()),
-                    });
-                }
-                for (slot, index) in components.iter_mut().zip(indices) {
-                    *slot =
-                        *source
-                            .get(usize::from(*index))
-                            .ok_or_else(|| InterpError::Malformed {
-                                message: format!("swizzle of component {index} from {}", v.ty()),
-                            })?;
-                }
-                let v = components
-                    .get(..indices.len())
-                    .and_then(Value::from_components)
-                    .ok_or_else(|| InterpError::Malformed {
-                        message: format!("swizzle of {} components", indices.len()),
-                    })?;
-                check_result_ty("swizzle", v, expr.ty)?
-            }
-            ExprKind::Convert(x) => eval_convert(self.value(*x)?, expr.ty)?,
+            ExprKind::Convert(x) => slot::convert(self.ty(*x), expr.ty, self.slot(*x)),
             ExprKind::Builtin(b, operands) => {
-                let mut gathered = [Value::Bool(false); 3];
-                if operands.len() > gathered.len() {
-                    return Err(InterpError::Malformed {
-                        message: format!("`{}` with {} operands", b.name(), operands.len()),
-                    });
-                }
+                let (Some(first), true) = (operands.first(), operands.len() <= 3) else {
+                    return self.faulted(Fault::Shape(id.0));
+                };
+                let mut gathered = [Slot::default(); 3];
                 for (slot, operand) in gathered.iter_mut().zip(operands) {
-                    *slot = self.value(*operand)?;
+                    *slot = self.slot(*operand);
                 }
-                let operands = gathered.get(..operands.len()).unwrap_or(&[]);
-                eval_builtin(*b, operands, expr.ty)?
+                let [x, y, z] = gathered;
+                slot::builtin(*b, self.ty(*first), x, y, z)
             }
-        })
+        }
     }
 }
 
@@ -607,331 +626,87 @@ fn component_count(c: &ConstValue) -> usize {
     }
 }
 
-fn bad_expr(id: ExprId) -> InterpError {
-    InterpError::Malformed {
-        message: format!("expression %{} out of range", id.0),
+/// Malformed IR met while evaluating (impossible after validation), recorded
+/// on the side and turned into an [`InterpError`] when the call ends.
+#[derive(Clone, Copy, Debug)]
+enum Fault {
+    Expr(u32),
+    Local(u32),
+    Arg(u32),
+    Param(u32),
+    /// Expression `%n` has operands of a shape it cannot take.
+    Shape(u32),
+}
+
+impl Fault {
+    fn into_error(self) -> InterpError {
+        let message = match self {
+            Fault::Expr(id) => format!("expression %{id} out of range"),
+            Fault::Local(id) => format!("local l{id} out of range"),
+            Fault::Arg(n) => format!("argument {n} out of range"),
+            Fault::Param(n) => format!("param {n} out of range"),
+            Fault::Shape(id) => format!("expression %{id} has operands of the wrong shape"),
+        };
+        InterpError::Malformed { message }
     }
 }
 
-fn check_result_ty(op: &'static str, v: Value, expected: Type) -> Result<Value, InterpError> {
-    if v.ty() == expected {
-        Ok(v)
-    } else {
-        Err(InterpError::ResultType {
-            op,
-            expected,
-            found: v.ty(),
-        })
-    }
-}
-
-// ---------------------------------------------------------------------------
-// Componentwise helpers. Generic over the scalar function so each use is
-// monomorphised and inlined (no indirect call per component).
-
-#[inline]
-fn map_float(x: Value, f: impl Fn(f32) -> f32) -> Option<Value> {
-    Some(match x {
-        Value::Float(a) => Value::Float(f(a)),
-        Value::Vec2(a) => Value::Vec2(a.map(f)),
-        Value::Vec3(a) => Value::Vec3(a.map(f)),
-        Value::Vec4(a) => Value::Vec4(a.map(f)),
-        Value::Bool(_) | Value::Int(_) => return None,
-    })
-}
-
-#[inline]
-fn zip_float(x: Value, y: Value, f: impl Fn(f32, f32) -> f32) -> Option<Value> {
-    Some(match (x, y) {
-        (Value::Float(a), Value::Float(b)) => Value::Float(f(a, b)),
-        (Value::Vec2(a), Value::Vec2(b)) => Value::Vec2(std::array::from_fn(|i| f(a[i], b[i]))),
-        (Value::Vec3(a), Value::Vec3(b)) => Value::Vec3(std::array::from_fn(|i| f(a[i], b[i]))),
-        (Value::Vec4(a), Value::Vec4(b)) => Value::Vec4(std::array::from_fn(|i| f(a[i], b[i]))),
-        _ => return None,
-    })
-}
-
-#[inline]
-fn zip3_float(x: Value, y: Value, z: Value, f: impl Fn(f32, f32, f32) -> f32) -> Option<Value> {
-    Some(match (x, y, z) {
-        (Value::Float(a), Value::Float(b), Value::Float(c)) => Value::Float(f(a, b, c)),
-        (Value::Vec2(a), Value::Vec2(b), Value::Vec2(c)) => {
-            Value::Vec2(std::array::from_fn(|i| f(a[i], b[i], c[i])))
-        }
-        (Value::Vec3(a), Value::Vec3(b), Value::Vec3(c)) => {
-            Value::Vec3(std::array::from_fn(|i| f(a[i], b[i], c[i])))
-        }
-        (Value::Vec4(a), Value::Vec4(b), Value::Vec4(c)) => {
-            Value::Vec4(std::array::from_fn(|i| f(a[i], b[i], c[i])))
-        }
-        _ => return None,
-    })
-}
-
-/// Int arithmetic with `fi`, float/vector arithmetic with `ff`.
-#[inline]
-fn arith(
-    x: Value,
-    y: Value,
-    fi: impl Fn(i32, i32) -> i32,
-    ff: impl Fn(f32, f32) -> f32,
-) -> Option<Value> {
-    match (x, y) {
-        (Value::Int(a), Value::Int(b)) => Some(Value::Int(fi(a, b))),
-        _ => zip_float(x, y, ff),
-    }
-}
-
-/// A scalar comparison of two ints or two floats.
-#[inline]
-fn compare(
-    x: Value,
-    y: Value,
-    fi: impl Fn(i32, i32) -> bool,
-    ff: impl Fn(f32, f32) -> bool,
-) -> Option<Value> {
-    match (x, y) {
-        (Value::Int(a), Value::Int(b)) => Some(Value::Bool(fi(a, b))),
-        (Value::Float(a), Value::Float(b)) => Some(Value::Bool(ff(a, b))),
-        _ => None,
-    }
-}
-
-// The shared scalar formulas (BRIEF "Semantics decisions").
-
-#[inline]
-fn fmin(a: f32, b: f32) -> f32 {
-    if b < a { b } else { a }
-}
-
-#[inline]
-fn fmax(a: f32, b: f32) -> f32 {
-    if b > a { b } else { a }
-}
-
-#[inline]
-fn fclamp(x: f32, lo: f32, hi: f32) -> f32 {
-    fmin(fmax(x, lo), hi)
-}
-
-#[inline]
-fn imin(a: i32, b: i32) -> i32 {
-    if b < a { b } else { a }
-}
-
-#[inline]
-fn imax(a: i32, b: i32) -> i32 {
-    if b > a { b } else { a }
-}
-
-fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
-    let t = fclamp((x - e0) / (e1 - e0), 0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
-
-/// `((a0*b0 + a1*b1) + a2*b2) + a3*b3`, left to right.
-fn dot(a: &[f32], b: &[f32]) -> f32 {
-    let mut products = a.iter().zip(b).map(|(x, y)| x * y);
-    let first = products.next().unwrap_or(0.0);
-    products.fold(first, |sum, p| sum + p)
-}
-
-fn length(v: Value) -> Option<f32> {
-    match v {
-        Value::Float(x) => Some(x.abs()),
-        Value::Vec2(_) | Value::Vec3(_) | Value::Vec4(_) => {
-            let c = v.components();
-            Some(dot(c, c).sqrt())
-        }
-        Value::Bool(_) | Value::Int(_) => None,
-    }
-}
-
-fn normalize(v: Value) -> Option<Value> {
-    match v {
-        Value::Float(x) => Some(Value::Float(numeric::float_sign(x))),
-        _ => {
-            let len = length(v)?;
-            if len > 0.0 {
-                map_float(v, |x| x / len)
-            } else {
-                Some(Value::zero(v.ty()))
-            }
-        }
-    }
-}
-
-fn hash(p: Value, channels: usize) -> Option<Value> {
-    let coords = match p {
-        Value::Float(_) | Value::Vec2(_) | Value::Vec3(_) => p.components(),
-        _ => return None,
-    };
-    let mut cell = [0i32; 3];
-    for (slot, x) in cell.iter_mut().zip(coords) {
-        *slot = numeric::lattice_coord(*x);
-    }
-    let cell = cell.get(..coords.len())?;
-    let mut out = [0.0f32; 3];
-    for (channel, slot) in out.iter_mut().enumerate().take(channels) {
-        *slot = numeric::hash_to_unit(numeric::lattice_hash(cell, channel));
-    }
-    Value::from_components(out.get(..channels)?)
-}
-
-/// `-x` (int wraps) and `!b`.
+/// `-x` (int wraps, float flips the sign) and `!b`.
 pub fn eval_unary(op: UnaryOp, x: Value) -> Result<Value, InterpError> {
-    let r = match (op, x) {
-        (UnaryOp::Neg, Value::Int(i)) => Some(Value::Int(i.wrapping_neg())),
-        (UnaryOp::Neg, _) => map_float(x, |a| -a),
-        (UnaryOp::Not, Value::Bool(b)) => Some(Value::Bool(!b)),
-        (UnaryOp::Not, _) => None,
-    };
-    r.ok_or_else(|| operands_error(unary_op_name(op), &[x]))
+    let ty =
+        valid::unary_result(op, x.ty()).ok_or_else(|| operands_error(unary_op_name(op), &[x]))?;
+    Ok(Value::from_slot(slot::unary(op, x.ty(), x.to_slot()), ty))
 }
 
-/// A binary operator on operands of one type (see [`BinaryOp`]).
+/// A binary operator on two operands of one type (see [`BinaryOp`]).
 pub fn eval_binary(op: BinaryOp, x: Value, y: Value) -> Result<Value, InterpError> {
-    let r = match op {
-        BinaryOp::Add => arith(x, y, i32::wrapping_add, |a, b| a + b),
-        BinaryOp::Sub => arith(x, y, i32::wrapping_sub, |a, b| a - b),
-        BinaryOp::Mul => arith(x, y, i32::wrapping_mul, |a, b| a * b),
-        BinaryOp::Div => arith(x, y, numeric::int_div, |a, b| a / b),
-        BinaryOp::Mod => arith(x, y, numeric::int_mod, numeric::float_mod),
-        BinaryOp::Eq => match (x, y) {
-            (Value::Bool(a), Value::Bool(b)) => Some(Value::Bool(a == b)),
-            _ => compare(x, y, |a, b| a == b, |a, b| a == b),
-        },
-        BinaryOp::Ne => match (x, y) {
-            (Value::Bool(a), Value::Bool(b)) => Some(Value::Bool(a != b)),
-            _ => compare(x, y, |a, b| a != b, |a, b| a != b),
-        },
-        BinaryOp::Lt => compare(x, y, |a, b| a < b, |a, b| a < b),
-        BinaryOp::Le => compare(x, y, |a, b| a <= b, |a, b| a <= b),
-        BinaryOp::Gt => compare(x, y, |a, b| a > b, |a, b| a > b),
-        BinaryOp::Ge => compare(x, y, |a, b| a >= b, |a, b| a >= b),
-        BinaryOp::And => match (x, y) {
-            (Value::Bool(a), Value::Bool(b)) => Some(Value::Bool(a && b)),
-            _ => None,
-        },
-        BinaryOp::Or => match (x, y) {
-            (Value::Bool(a), Value::Bool(b)) => Some(Value::Bool(a || b)),
-            _ => None,
-        },
+    let ty = if x.ty() == y.ty() {
+        valid::binary_result(op, x.ty())
+    } else {
+        None
     };
-    r.ok_or_else(|| operands_error(binary_op_name(op), &[x, y]))
+    let ty = ty.ok_or_else(|| operands_error(binary_op_name(op), &[x, y]))?;
+    Ok(Value::from_slot(
+        slot::binary(op, x.ty(), x.to_slot(), y.to_slot()),
+        ty,
+    ))
 }
 
 /// A scalar conversion to `to` (`Int` or `Float`): int→float nearest,
 /// float→int toward zero saturating with NaN→0, bool→0/1; same-type is identity.
 pub fn eval_convert(x: Value, to: Type) -> Result<Value, InterpError> {
-    let r = match (x, to) {
-        (Value::Int(i), Type::Float) => Some(Value::Float(i as f32)),
-        (Value::Float(f), Type::Int) => Some(Value::Int(numeric::float_to_int(f))),
-        (Value::Bool(b), Type::Float) => Some(Value::Float(if b { 1.0 } else { 0.0 })),
-        (Value::Bool(b), Type::Int) => Some(Value::Int(i32::from(b))),
-        (Value::Int(_), Type::Int) | (Value::Float(_), Type::Float) => Some(x),
-        _ => None,
-    };
-    r.ok_or_else(|| InterpError::Operands {
-        op: to.name(),
-        found: vec![x.ty()],
-    })
+    if !valid::convert_defined(x.ty(), to) {
+        return Err(InterpError::Operands {
+            op: to.name(),
+            found: vec![x.ty()],
+        });
+    }
+    Ok(Value::from_slot(slot::convert(x.ty(), to, x.to_slot()), to))
 }
 
-/// A builtin on operands of already-unified types; `result_ty` is the type
-/// the IR declares for the call, checked against what the operands produce.
+/// A builtin on operands of one (already unified) type; `result_ty` is the
+/// type the IR declares for the call, checked against what the operands give.
 pub fn eval_builtin(b: Builtin, args: &[Value], result_ty: Type) -> Result<Value, InterpError> {
-    let r = match *args {
-        [x] => builtin1(b, x),
-        [x, y] => builtin2(b, x, y),
-        [x, y, z] => builtin3(b, x, y, z),
+    let types: [Option<Type>; 3] = std::array::from_fn(|i| args.get(i).map(Value::ty));
+    let first = types[0];
+    let same = args.len() == b.arity() && types.iter().flatten().all(|t| Some(*t) == first);
+    let produced = match first {
+        Some(ty) if same => valid::builtin_result(b, ty),
         _ => None,
     };
-    let v = r.ok_or_else(|| operands_error(b.name(), args))?;
-    check_result_ty(b.name(), v, result_ty)
-}
-
-fn builtin1(b: Builtin, x: Value) -> Option<Value> {
-    match b {
-        Builtin::Abs => match x {
-            // `abs(i32::MIN)` wraps to itself, like every int operation.
-            Value::Int(i) => Some(Value::Int(i.wrapping_abs())),
-            _ => map_float(x, f32::abs),
-        },
-        Builtin::Sign => match x {
-            Value::Int(i) => Some(Value::Int(i.signum())),
-            _ => map_float(x, numeric::float_sign),
-        },
-        Builtin::Floor => map_float(x, f32::floor),
-        Builtin::Ceil => map_float(x, f32::ceil),
-        Builtin::Round => map_float(x, numeric::round_half_away),
-        Builtin::Trunc => map_float(x, f32::trunc),
-        Builtin::Fract => map_float(x, |a| a - a.floor()),
-        Builtin::Saturate => map_float(x, |a| fclamp(a, 0.0, 1.0)),
-        Builtin::Sqrt => map_float(x, f32::sqrt),
-        Builtin::InverseSqrt => map_float(x, |a| 1.0 / a.sqrt()),
-        Builtin::Exp => map_float(x, f32::exp),
-        Builtin::Exp2 => map_float(x, f32::exp2),
-        Builtin::Log => map_float(x, f32::ln),
-        Builtin::Log2 => map_float(x, f32::log2),
-        Builtin::Sin => map_float(x, f32::sin),
-        Builtin::Cos => map_float(x, f32::cos),
-        Builtin::Tan => map_float(x, f32::tan),
-        Builtin::Asin => map_float(x, f32::asin),
-        Builtin::Acos => map_float(x, f32::acos),
-        Builtin::Atan => map_float(x, f32::atan),
-        Builtin::Sinh => map_float(x, f32::sinh),
-        Builtin::Cosh => map_float(x, f32::cosh),
-        Builtin::Tanh => map_float(x, f32::tanh),
-        Builtin::Radians => map_float(x, |a| a * RADIANS_PER_DEGREE),
-        Builtin::Degrees => map_float(x, |a| a * DEGREES_PER_RADIAN),
-        Builtin::Length => length(x).map(Value::Float),
-        Builtin::Normalize => normalize(x),
-        Builtin::Hash => hash(x, 1),
-        Builtin::Hash2 => hash(x, 2),
-        Builtin::Hash3 => hash(x, 3),
-        _ => None,
+    let Some(produced) = produced else {
+        return Err(operands_error(b.name(), args));
+    };
+    if produced != result_ty {
+        return Err(InterpError::ResultType {
+            op: b.name(),
+            expected: result_ty,
+            found: produced,
+        });
     }
-}
-
-fn builtin2(b: Builtin, x: Value, y: Value) -> Option<Value> {
-    match b {
-        Builtin::Min => arith(x, y, imin, fmin),
-        Builtin::Max => arith(x, y, imax, fmax),
-        Builtin::Step => zip_float(x, y, |edge, a| if a >= edge { 1.0 } else { 0.0 }),
-        Builtin::Pow => zip_float(x, y, f32::powf),
-        Builtin::Atan2 => zip_float(x, y, f32::atan2),
-        Builtin::Dot => match (x, y) {
-            (Value::Float(a), Value::Float(b)) => Some(Value::Float(a * b)),
-            _ if x.ty() == y.ty() && x.ty().is_vector() => {
-                Some(Value::Float(dot(x.components(), y.components())))
-            }
-            _ => None,
-        },
-        Builtin::Distance => length(zip_float(x, y, |a, b| a - b)?).map(Value::Float),
-        Builtin::Cross => match (x, y) {
-            (Value::Vec3([a0, a1, a2]), Value::Vec3([b0, b1, b2])) => Some(Value::Vec3([
-                a1 * b2 - a2 * b1,
-                a2 * b0 - a0 * b2,
-                a0 * b1 - a1 * b0,
-            ])),
-            _ => None,
-        },
-        _ => None,
-    }
-}
-
-fn builtin3(b: Builtin, x: Value, y: Value, z: Value) -> Option<Value> {
-    match b {
-        Builtin::Clamp => match (x, y, z) {
-            (Value::Int(v), Value::Int(lo), Value::Int(hi)) => {
-                Some(Value::Int(imin(imax(v, lo), hi)))
-            }
-            _ => zip3_float(x, y, z, fclamp),
-        },
-        Builtin::Mix => zip3_float(x, y, z, |a, b, t| a + (b - a) * t),
-        Builtin::Smoothstep => zip3_float(x, y, z, smoothstep),
-        Builtin::Fma => zip3_float(x, y, z, |a, b, c| a * b + c),
-        _ => None,
-    }
+    let slots: [Slot; 3] =
+        std::array::from_fn(|i| args.get(i).map_or(Slot::default(), |v| v.to_slot()));
+    let [x, y, z] = slots;
+    let ty = first.unwrap_or(Type::Float);
+    Ok(Value::from_slot(slot::builtin(b, ty, x, y, z), result_ty))
 }

@@ -7,6 +7,7 @@ use std::f32::consts::{E, FRAC_PI_2, FRAC_PI_4, PI};
 use super::testing::FnBuilder;
 use super::*;
 use crate::ir::{Literal, Local, Span};
+use crate::numeric;
 
 use Value::{Float as F, Int as I, Vec2 as V2, Vec3 as V3, Vec4 as V4};
 
@@ -797,4 +798,27 @@ fn values_round_trip_through_constants() {
     assert_eq!(V3([1.0, 2.0, 3.0]).components(), &[1.0, 2.0, 3.0]);
     assert!(I(1).components().is_empty());
     assert_eq!(V2([1.0, -0.5]).to_string(), "vec2(1.0, -0.5)");
+}
+
+/// Throughput check: `cargo test --release -p wrinkle-compiler throughput -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn throughput() {
+    let f = branchy();
+    let mut it = Interpreter::new(&f, &no_params()).unwrap();
+    let start = std::time::Instant::now();
+    let mut sum = 0.0;
+    for k in 0..1_000_000 {
+        sum += it
+            .eval(&[F(k as f32 * 1e-6), F(0.5)])
+            .unwrap()
+            .as_float()
+            .unwrap();
+    }
+    let per_call = start.elapsed() / 1_000_000;
+    eprintln!(
+        "{} expressions: {per_call:?} per call (sum {sum})",
+        f.exprs.len()
+    );
+    assert!(sum.is_finite());
 }

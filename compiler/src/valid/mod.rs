@@ -451,11 +451,7 @@ impl<'f> Validator<'f> {
             ExprKind::Unary(op, x) => {
                 self.operand(*x, user)?;
                 let xt = f.ty(*x);
-                let ok = match op {
-                    UnaryOp::Neg => xt == ty && (ty == Type::Int || ty.is_floatlike()),
-                    UnaryOp::Not => xt == Type::Bool && ty == Type::Bool,
-                };
-                want(ok, &|| {
+                want(unary_result(*op, xt) == Some(ty), &|| {
                     format!("`{}` of {xt} typed {ty}", unary_op_name(*op))
                 })
             }
@@ -466,20 +462,7 @@ impl<'f> Validator<'f> {
                 want(at == bt, &|| {
                     format!("`{}` operands differ: {at} and {bt}", binary_op_name(*op))
                 })?;
-                let ok = match op {
-                    BinaryOp::Eq | BinaryOp::Ne => {
-                        matches!(at, Type::Bool | Type::Int | Type::Float) && ty == Type::Bool
-                    }
-                    BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
-                        matches!(at, Type::Int | Type::Float) && ty == Type::Bool
-                    }
-                    BinaryOp::And | BinaryOp::Or => at == Type::Bool && ty == Type::Bool,
-                    BinaryOp::Add
-                    | BinaryOp::Sub
-                    | BinaryOp::Mul
-                    | BinaryOp::Div
-                    | BinaryOp::Mod => at != Type::Bool && ty == at,
-                };
+                let ok = binary_result(*op, at) == Some(ty);
                 want(ok, &|| {
                     format!("`{}` of {at} operands typed {ty}", binary_op_name(*op))
                 })
@@ -539,9 +522,9 @@ impl<'f> Validator<'f> {
             ExprKind::Convert(x) => {
                 self.operand(*x, user)?;
                 let xt = f.ty(*x);
-                let ok = matches!(xt, Type::Bool | Type::Int | Type::Float)
-                    && matches!(ty, Type::Int | Type::Float);
-                want(ok, &|| format!("conversion of {xt} to {ty}"))
+                want(convert_defined(xt, ty), &|| {
+                    format!("conversion of {xt} to {ty}")
+                })
             }
             ExprKind::Builtin(b, operands) => {
                 for operand in operands {
@@ -565,30 +548,71 @@ impl<'f> Validator<'f> {
     }
 }
 
-/// Whether `b` applied to operands of `types` may produce `ty`.
-pub fn builtin_typing(b: Builtin, types: &[Type], ty: Type) -> bool {
-    let Some(&first) = types.first() else {
-        return false;
+// The typing rules, shared with the interpreter's `Value` functions so the
+// verifier and the oracle cannot disagree about what is well typed.
+
+/// The result type of a unary operator on `ty`, if defined.
+pub fn unary_result(op: UnaryOp, ty: Type) -> Option<Type> {
+    match op {
+        UnaryOp::Neg if ty == Type::Int || ty.is_floatlike() => Some(ty),
+        UnaryOp::Not if ty == Type::Bool => Some(Type::Bool),
+        _ => None,
+    }
+}
+
+/// The result type of a binary operator on two operands of `ty`, if defined.
+pub fn binary_result(op: BinaryOp, ty: Type) -> Option<Type> {
+    let scalar = matches!(ty, Type::Int | Type::Float);
+    let ok = match op {
+        BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div | BinaryOp::Mod => {
+            return (ty != Type::Bool).then_some(ty);
+        }
+        BinaryOp::Eq | BinaryOp::Ne => scalar || ty == Type::Bool,
+        BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => scalar,
+        BinaryOp::And | BinaryOp::Or => ty == Type::Bool,
     };
-    let all_same = types.iter().all(|t| *t == first);
+    ok.then_some(Type::Bool)
+}
+
+/// Whether a scalar conversion from `from` to `to` is defined.
+pub fn convert_defined(from: Type, to: Type) -> bool {
+    matches!(from, Type::Bool | Type::Int | Type::Float) && matches!(to, Type::Int | Type::Float)
+}
+
+/// The result type of `b` on operands all of type `ty`, if defined
+/// (int only for `abs sign min max clamp`; `cross` vec3 only; hashes of
+/// float, vec2 or vec3).
+pub fn builtin_result(b: Builtin, ty: Type) -> Option<Type> {
     let int_allowed = matches!(
         b,
         Builtin::Abs | Builtin::Sign | Builtin::Min | Builtin::Max | Builtin::Clamp
     );
-    let operand_ok = first.is_floatlike() || (int_allowed && first == Type::Int);
     match b {
         Builtin::Dot | Builtin::Length | Builtin::Distance => {
-            all_same && first.is_floatlike() && ty == Type::Float
+            ty.is_floatlike().then_some(Type::Float)
         }
-        Builtin::Cross => all_same && first == Type::Vec3 && ty == Type::Vec3,
+        Builtin::Cross => (ty == Type::Vec3).then_some(Type::Vec3),
         Builtin::Hash | Builtin::Hash2 | Builtin::Hash3 => {
-            let out = match b {
+            if !matches!(ty, Type::Float | Type::Vec2 | Type::Vec3) {
+                return None;
+            }
+            Some(match b {
                 Builtin::Hash => Type::Float,
                 Builtin::Hash2 => Type::Vec2,
                 _ => Type::Vec3,
-            };
-            matches!(first, Type::Float | Type::Vec2 | Type::Vec3) && ty == out
+            })
         }
-        _ => all_same && operand_ok && ty == first,
+        _ => (ty.is_floatlike() || (int_allowed && ty == Type::Int)).then_some(ty),
     }
+}
+
+/// Whether `b` applied to operands of `types` may produce `ty`: the right
+/// arity, every operand of one type, and [`builtin_result`] giving `ty`.
+pub fn builtin_typing(b: Builtin, types: &[Type], ty: Type) -> bool {
+    let Some(&first) = types.first() else {
+        return false;
+    };
+    types.len() == b.arity()
+        && types.iter().all(|t| *t == first)
+        && builtin_result(b, first) == Some(ty)
 }
