@@ -822,3 +822,36 @@ fn throughput() {
     );
     assert!(sum.is_finite());
 }
+
+/// `round` must equal BRIEF's back-end formula
+/// `t = trunc(x); if abs(x - t) >= 0.5 { t + sign(x) } else { t }` on every
+/// f32 (sampled across all bit patterns, plus the neighbourhood of halves).
+#[test]
+fn round_matches_the_back_end_formula() {
+    let formula = |x: f32| {
+        let t = x.trunc();
+        if (x - t).abs() >= 0.5 {
+            t + numeric::float_sign(x)
+        } else {
+            t
+        }
+    };
+    let check = |x: f32| {
+        let found = eval_builtin(Builtin::Round, &[F(x)], Type::Float).unwrap();
+        let want = formula(x);
+        let found = found.as_float().unwrap();
+        assert!(
+            found.to_bits() == want.to_bits() || (found.is_nan() && want.is_nan()),
+            "round({x:?}) = {found:?}, formula {want:?}"
+        );
+    };
+    for bits in (0..=u32::MAX).step_by(8191) {
+        check(f32::from_bits(bits));
+    }
+    for k in -2000..2000 {
+        let half = k as f32 + 0.5;
+        for x in [half, half.next_up(), half.next_down()] {
+            check(x);
+        }
+    }
+}
