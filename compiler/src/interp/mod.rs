@@ -8,32 +8,34 @@
 //! methods, so this module *defines* what the JIT and WGSL must approximate.
 //!
 //! Design for speed (tests evaluate millions of points): [`Interpreter`]
-//! validates once, so evaluation can trust every type in the IR. It keeps
-//! one untyped 16-byte slot per [`ExprId`] and per local (see `slot.rs`),
-//! reused across calls; statements run from an explicit work stack (no
-//! recursion, so no stack overflow on deeply nested IR); nothing allocates
-//! per expression. [`Value`] is the typed face of a slot at the API.
+//! validates once, so evaluation can trust every type in the IR, and
+//! compiles the statement tree into a flat tape of small instructions with
+//! jumps (`tape.rs`; literals and params are written once, not per call).
+//! Values live in untyped 16-byte slots, one per expression and local
+//! (`slot.rs`), reused across calls; nothing allocates per expression and
+//! nothing recurses, so deeply nested IR cannot overflow the stack.
+//! [`Value`] is the typed face of a slot at the API.
 //!
 //! The operations ([`eval_unary`], [`eval_binary`], [`eval_convert`],
 //! [`eval_builtin`]) are public so constant folding computes exactly what the
 //! program would at run time: they run the same slot code as the interpreter.
 
 mod slot;
+mod tape;
 #[cfg(test)]
 pub(crate) mod testing;
 #[cfg(test)]
 mod tests;
 
-use std::cell::Cell;
 use std::fmt;
 
 use crate::ir::print::{binary_op_name, unary_op_name};
 use crate::ir::{
-    BinaryOp, Builtin, ConstValue, ExprId, ExprKind, Function, Literal, LocalId,
-    MAX_LOOP_ITERATIONS, ParamValues, Stmt, Type, UnaryOp,
+    BinaryOp, Builtin, ConstValue, ExprId, ExprKind, Function, Literal, ParamValues, Type, UnaryOp,
 };
 use crate::valid::{self, ValidationError};
 use slot::Slot;
+use tape::{Fault, Machine, Program};
 
 pub use slot::{DEGREES_PER_RADIAN, RADIANS_PER_DEGREE};
 
@@ -279,42 +281,16 @@ pub fn eval(
     Interpreter::new(function, params)?.eval(args)
 }
 
-/// A pending piece of statement execution on the interpreter's work stack.
-#[derive(Clone, Copy)]
-enum Work<'a> {
-    /// Run these statements in order.
-    Stmts(&'a [Stmt]),
-    /// Run `body` with `counter = next`, then continue the loop, until `next == end`.
-    Loop {
-        counter: LocalId,
-        next: i64,
-        end: i64,
-        body: &'a [Stmt],
-    },
-}
-
-/// A validated function ready for repeated evaluation without re-allocation.
+/// A validated function compiled for repeated evaluation without re-allocation.
 pub struct Interpreter<'a> {
     function: &'a Function,
-    /// Each expression's type, by [`ExprId`] (a compact copy of `exprs[i].ty`).
-    types: Vec<Type>,
-    /// Param values by param index.
-    params: Vec<Slot>,
-    /// This call's arguments.
-    args: Vec<Slot>,
-    /// The current value of each expression, by [`ExprId`].
-    values: Vec<Slot>,
-    /// The current value of each local, by [`LocalId`]; reset to zero before
-    /// every call so a read before any store is deterministic.
-    locals: Vec<Slot>,
-    work: Vec<Work<'a>>,
-    /// The first malformed-IR fault of the current call.
-    fault: Cell<Option<Fault>>,
+    program: Program,
+    machine: Machine,
 }
 
 impl<'a> Interpreter<'a> {
-    /// Validates `function` and checks that `params` supplies every param it
-    /// reads with the type it reads it at.
+    /// Validates `function`, checks that `params` supplies every param it
+    /// reads with the type it reads it at, and compiles it.
     pub fn new(function: &'a Function, params: &ParamValues) -> Result<Self, InterpError> {
         valid::validate_function(function)?;
         let param_values = params
@@ -347,15 +323,21 @@ impl<'a> Interpreter<'a> {
                 }
             }
         }
+        let param_slots: Vec<Slot> = param_values.iter().map(|v| v.to_slot()).collect();
+        let program = Program::compile(function, &param_slots);
+        let mut values = vec![Slot::default(); function.exprs.len()];
+        program.write_constants(&mut values);
+        let machine = Machine {
+            values,
+            locals: vec![Slot::default(); function.locals.len()],
+            args: Vec::with_capacity(function.args.len()),
+            loops: vec![(0, 0); program.loops()],
+            fault: None,
+        };
         Ok(Interpreter {
             function,
-            types: function.exprs.iter().map(|e| e.ty).collect(),
-            params: param_values.iter().map(|v| v.to_slot()).collect(),
-            args: Vec::with_capacity(function.args.len()),
-            values: vec![Slot::default(); function.exprs.len()],
-            locals: vec![Slot::default(); function.locals.len()],
-            work: Vec::new(),
-            fault: Cell::new(None),
+            program,
+            machine,
         })
     }
 
@@ -372,7 +354,8 @@ impl<'a> Interpreter<'a> {
                 found: args.len(),
             });
         }
-        self.args.clear();
+        let m = &mut self.machine;
+        m.args.clear();
         for (index, (arg, (_, ty))) in args.iter().zip(&function.args).enumerate() {
             if arg.ty() != *ty {
                 return Err(InterpError::ArgType {
@@ -381,240 +364,20 @@ impl<'a> Interpreter<'a> {
                     found: arg.ty(),
                 });
             }
-            self.args.push(arg.to_slot());
+            m.args.push(arg.to_slot());
         }
-        self.locals.fill(Slot::default());
-        self.fault.set(None);
-        self.work.clear();
-        self.work.push(Work::Stmts(&function.body));
-        while let Some(work) = self.work.pop() {
-            match work {
-                Work::Stmts(stmts) => self.run_stmts(stmts),
-                Work::Loop {
-                    counter,
-                    next,
-                    end,
-                    body,
-                } => {
-                    if next < end {
-                        // `start <= next < end <= i32::MAX`, so this never truncates.
-                        self.store(counter, Slot::int(next as i32));
-                        self.work.push(Work::Loop {
-                            counter,
-                            next: next + 1,
-                            end,
-                            body,
-                        });
-                        self.work.push(Work::Stmts(body));
-                    }
-                }
-            }
-        }
-        let result = self.slot(function.result);
-        match self.fault.get() {
+        // Locals start at zero every call, so a read before any store is
+        // deterministic and nothing leaks from the previous call.
+        m.locals.fill(Slot::default());
+        m.fault = None;
+        m.run(&self.program);
+        let result = match m.values.get(function.result.index()) {
+            Some(v) => *v,
+            None => return Err(Fault::Expr(function.result.0).into_error()),
+        };
+        match m.fault {
             Some(fault) => Err(fault.into_error()),
             None => Ok(Value::from_slot(result, function.ret_ty)),
-        }
-    }
-
-    /// Runs straight-line statements until the end or a nested block, which is
-    /// pushed (after the remaining statements) onto the work stack.
-    fn run_stmts(&mut self, mut stmts: &'a [Stmt]) {
-        while let Some((stmt, rest)) = stmts.split_first() {
-            stmts = rest;
-            match stmt {
-                Stmt::Eval(id) => self.eval_expr(*id),
-                Stmt::Store { local, value } => {
-                    let v = self.slot(*value);
-                    self.store(*local, v);
-                }
-                Stmt::If {
-                    cond,
-                    accept,
-                    reject,
-                    ..
-                } => {
-                    let taken = if self.slot(*cond).as_bool() {
-                        accept
-                    } else {
-                        reject
-                    };
-                    self.push_rest(stmts);
-                    self.work.push(Work::Stmts(taken));
-                    return;
-                }
-                Stmt::Loop {
-                    counter,
-                    start,
-                    end,
-                    body,
-                    ..
-                } => {
-                    let first = i64::from(self.slot(*start).as_i32());
-                    let last = i64::from(self.slot(*end).as_i32());
-                    let count = (last - first).clamp(0, MAX_LOOP_ITERATIONS);
-                    self.push_rest(stmts);
-                    self.work.push(Work::Loop {
-                        counter: *counter,
-                        next: first,
-                        end: first + count,
-                        body,
-                    });
-                    return;
-                }
-            }
-        }
-    }
-
-    fn push_rest(&mut self, rest: &'a [Stmt]) {
-        if !rest.is_empty() {
-            self.work.push(Work::Stmts(rest));
-        }
-    }
-
-    /// Notes malformed IR; the call fails when it ends. (The hot path returns
-    /// plain slots: threading a `Result` through it made LLVM copy slots in
-    /// pieces and stall on store forwarding.)
-    #[cold]
-    fn record(&self, fault: Fault) {
-        if self.fault.get().is_none() {
-            self.fault.set(Some(fault));
-        }
-    }
-
-    #[inline(always)]
-    fn faulted<T: Default>(&self, fault: Fault) -> T {
-        self.record(fault);
-        T::default()
-    }
-
-    fn store(&mut self, local: LocalId, v: Slot) {
-        match self.locals.get_mut(local.index()) {
-            Some(slot) => *slot = v,
-            None => self.record(Fault::Local(local.0)),
-        }
-    }
-
-    /// The value of `id`. A scalar's slot is read as lane 0 alone: its
-    /// producer may have written only that lane's bytes, and a wider load
-    /// of narrower stores stalls store forwarding.
-    #[inline(always)]
-    fn slot(&self, id: ExprId) -> Slot {
-        match (self.values.get(id.index()), self.types.get(id.index())) {
-            (Some(v), Some(Type::Float | Type::Int | Type::Bool)) => Slot([v.0[0], 0, 0, 0]),
-            (Some(v), Some(_)) => *v,
-            _ => self.faulted(Fault::Expr(id.0)),
-        }
-    }
-
-    /// Stores the value of `id`; a scalar writes lane 0 only (see [`Self::slot`]).
-    #[inline(always)]
-    fn put(&mut self, id: ExprId, v: Slot) {
-        match (self.values.get_mut(id.index()), self.types.get(id.index())) {
-            (Some(slot), Some(Type::Float | Type::Int | Type::Bool)) => slot.0[0] = v.0[0],
-            (Some(slot), Some(_)) => *slot = v,
-            _ => self.record(Fault::Expr(id.0)),
-        }
-    }
-
-    #[inline(always)]
-    fn ty(&self, id: ExprId) -> Type {
-        match self.types.get(id.index()) {
-            Some(t) => *t,
-            None => {
-                self.record(Fault::Expr(id.0));
-                Type::Float
-            }
-        }
-    }
-
-    /// One expression. The function is validated, so operand types are
-    /// trusted; ids are still bounds-checked.
-    #[inline(always)]
-    fn eval_expr(&mut self, id: ExprId) {
-        let v = self.compute(id);
-        self.put(id, v);
-    }
-
-    #[inline(always)]
-    fn compute(&self, id: ExprId) -> Slot {
-        let Some(expr) = self.function.exprs.get(id.index()) else {
-            return self.faulted(Fault::Expr(id.0));
-        };
-        match &expr.kind {
-            ExprKind::Literal(l) => match *l {
-                Literal::Bool(b) => Slot::boolean(b),
-                Literal::Int(i) => Slot::int(i),
-                Literal::Float(x) => Slot::float(x),
-            },
-            ExprKind::Arg(n) => match self.args.get(*n as usize) {
-                Some(v) => *v,
-                None => self.faulted(Fault::Arg(*n)),
-            },
-            ExprKind::Param(n) => match self.params.get(*n as usize) {
-                Some(v) => *v,
-                None => self.faulted(Fault::Param(*n)),
-            },
-            ExprKind::Load(local) => match self.locals.get(local.index()) {
-                Some(v) => *v,
-                None => self.faulted(Fault::Local(local.0)),
-            },
-            ExprKind::Unary(op, x) => slot::unary(*op, self.ty(*x), self.slot(*x)),
-            ExprKind::Binary(op, a, b) => {
-                slot::binary(*op, self.ty(*a), self.slot(*a), self.slot(*b))
-            }
-            ExprKind::Select {
-                cond,
-                accept,
-                reject,
-            } => {
-                if self.slot(*cond).as_bool() {
-                    self.slot(*accept)
-                } else {
-                    self.slot(*reject)
-                }
-            }
-            ExprKind::Splat(x) => Slot([self.slot(*x).0[0]; 4]),
-            ExprKind::Compose(parts) => {
-                if parts.len() > 4 {
-                    return self.faulted(Fault::Shape(id.0));
-                }
-                let mut lanes = [0u32; 4];
-                for (lane, part) in lanes.iter_mut().zip(parts) {
-                    *lane = self.slot(*part).0[0];
-                }
-                Slot(lanes)
-            }
-            ExprKind::Extract(v, index) => match self.slot(*v).lane(*index) {
-                Some(lane) => Slot([lane, 0, 0, 0]),
-                None => self.faulted(Fault::Shape(id.0)),
-            },
-            ExprKind::Swizzle(v, indices) => {
-                if indices.len() > 4 {
-                    return self.faulted(Fault::Shape(id.0));
-                }
-                let source = self.slot(*v);
-                let mut lanes = [0u32; 4];
-                for (lane, index) in lanes.iter_mut().zip(indices) {
-                    match source.lane(*index) {
-                        Some(x) => *lane = x,
-                        None => return self.faulted(Fault::Shape(id.0)),
-                    }
-                }
-                Slot(lanes)
-            }
-            ExprKind::Convert(x) => slot::convert(self.ty(*x), expr.ty, self.slot(*x)),
-            ExprKind::Builtin(b, operands) => {
-                let (Some(first), true) = (operands.first(), operands.len() <= 3) else {
-                    return self.faulted(Fault::Shape(id.0));
-                };
-                let mut gathered = [Slot::default(); 3];
-                for (slot, operand) in gathered.iter_mut().zip(operands) {
-                    *slot = self.slot(*operand);
-                }
-                let [x, y, z] = gathered;
-                slot::builtin(*b, self.ty(*first), x, y, z)
-            }
         }
     }
 }
@@ -626,25 +389,12 @@ fn component_count(c: &ConstValue) -> usize {
     }
 }
 
-/// Malformed IR met while evaluating (impossible after validation), recorded
-/// on the side and turned into an [`InterpError`] when the call ends.
-#[derive(Clone, Copy, Debug)]
-enum Fault {
-    Expr(u32),
-    Local(u32),
-    Arg(u32),
-    Param(u32),
-    /// Expression `%n` has operands of a shape it cannot take.
-    Shape(u32),
-}
-
 impl Fault {
     fn into_error(self) -> InterpError {
         let message = match self {
             Fault::Expr(id) => format!("expression %{id} out of range"),
             Fault::Local(id) => format!("local l{id} out of range"),
             Fault::Arg(n) => format!("argument {n} out of range"),
-            Fault::Param(n) => format!("param {n} out of range"),
             Fault::Shape(id) => format!("expression %{id} has operands of the wrong shape"),
         };
         InterpError::Malformed { message }

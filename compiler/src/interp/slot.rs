@@ -159,12 +159,13 @@ fn step(edge: f32, x: f32) -> f32 {
 /// `((a0*b0 + a1*b1) + a2*b2) + a3*b3` over the first `width` lanes.
 #[inline(always)]
 fn dot(a: Slot, b: Slot, width: usize) -> f32 {
-    let (x, y) = (a.floats(), b.floats());
-    let mut sum = x[0] * y[0];
-    for (p, q) in x.iter().zip(&y).take(width).skip(1) {
-        sum += p * q;
+    let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (a.floats(), b.floats());
+    match width {
+        1 => a0 * b0,
+        2 => a0 * b0 + a1 * b1,
+        3 => (a0 * b0 + a1 * b1) + a2 * b2,
+        _ => ((a0 * b0 + a1 * b1) + a2 * b2) + a3 * b3,
     }
-    sum
 }
 
 /// `length`; for a float `abs(x)`, so it cannot overflow through `x*x`.

@@ -6,7 +6,7 @@ use std::f32::consts::{E, FRAC_PI_2, FRAC_PI_4, PI};
 
 use super::testing::FnBuilder;
 use super::*;
-use crate::ir::{Literal, Local, Span};
+use crate::ir::{ExprId, Literal, Local, Span, Stmt};
 use crate::numeric;
 
 use Value::{Float as F, Int as I, Vec2 as V2, Vec3 as V3, Vec4 as V4};
@@ -854,4 +854,208 @@ fn round_matches_the_back_end_formula() {
             check(x);
         }
     }
+}
+
+/// Throughput on the example shaders' gradients (the programs tests use):
+/// `cargo test --release -p wrinkle-compiler examples_throughput -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn examples_throughput() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "bump") {
+            continue;
+        }
+        let source = std::fs::read_to_string(&path).unwrap();
+        let compiled = crate::compile(&source, &path.to_string_lossy()).unwrap();
+        let params = ParamValues::defaults(&compiled.module);
+        let f = &compiled.module.height_grad;
+        let mut it = Interpreter::new(f, &params).unwrap();
+        let points = 10_000u32;
+        let start = std::time::Instant::now();
+        for k in 0..points {
+            let (u, v) = ((k % 100) as f32 / 100.0, (k / 100) as f32 / 100.0);
+            it.eval(&[F(u), F(v)]).unwrap();
+        }
+        eprintln!(
+            "{}: {} expressions, {:?} per point",
+            path.display(),
+            f.exprs.len(),
+            start.elapsed() / points
+        );
+    }
+}
+
+/// A direct tree-walking evaluator built on the public `Value` operations,
+/// independent of the tape: jumps, loops and lane handling are checked by
+/// comparing the two bit for bit.
+fn tree_eval(f: &Function, params: &ParamValues, args: &[Value]) -> Value {
+    fn block(
+        f: &Function,
+        params: &ParamValues,
+        args: &[Value],
+        stmts: &[Stmt],
+        values: &mut [Option<Value>],
+        locals: &mut [Value],
+    ) {
+        for stmt in stmts {
+            match stmt {
+                Stmt::Eval(id) => {
+                    let e = &f.exprs[id.index()];
+                    let v = |x: &ExprId| values[x.index()].unwrap();
+                    let out = match &e.kind {
+                        ExprKind::Literal(l) => Value::from_literal(*l),
+                        ExprKind::Arg(n) => args[*n as usize],
+                        ExprKind::Param(n) => {
+                            Value::from_const(&params.values[*n as usize]).unwrap()
+                        }
+                        ExprKind::Load(l) => locals[l.index()],
+                        ExprKind::Unary(op, x) => eval_unary(*op, v(x)).unwrap(),
+                        ExprKind::Binary(op, a, b) => eval_binary(*op, v(a), v(b)).unwrap(),
+                        ExprKind::Select {
+                            cond,
+                            accept,
+                            reject,
+                        } => {
+                            if v(cond).as_bool().unwrap() {
+                                v(accept)
+                            } else {
+                                v(reject)
+                            }
+                        }
+                        ExprKind::Splat(x) => {
+                            let s = v(x).as_float().unwrap();
+                            Value::from_components(&vec![s; e.ty.width()]).unwrap()
+                        }
+                        ExprKind::Compose(parts) => {
+                            let c: Vec<f32> =
+                                parts.iter().map(|p| v(p).as_float().unwrap()).collect();
+                            Value::from_components(&c).unwrap()
+                        }
+                        ExprKind::Extract(x, i) => F(v(x).components()[*i as usize]),
+                        ExprKind::Swizzle(x, idx) => {
+                            let src = v(x);
+                            let c: Vec<f32> =
+                                idx.iter().map(|i| src.components()[*i as usize]).collect();
+                            Value::from_components(&c).unwrap()
+                        }
+                        ExprKind::Convert(x) => eval_convert(v(x), e.ty).unwrap(),
+                        ExprKind::Builtin(b, ops) => {
+                            let a: Vec<Value> = ops.iter().map(v).collect();
+                            eval_builtin(*b, &a, e.ty).unwrap()
+                        }
+                    };
+                    values[id.index()] = Some(out);
+                }
+                Stmt::Store { local, value } => {
+                    locals[local.index()] = values[value.index()].unwrap()
+                }
+                Stmt::If {
+                    cond,
+                    accept,
+                    reject,
+                    ..
+                } => {
+                    let taken = if values[cond.index()].unwrap().as_bool().unwrap() {
+                        accept
+                    } else {
+                        reject
+                    };
+                    block(f, params, args, taken, values, locals);
+                }
+                Stmt::Loop {
+                    counter,
+                    start,
+                    end,
+                    body,
+                    ..
+                } => {
+                    let a = i64::from(values[start.index()].unwrap().as_int().unwrap());
+                    let b = i64::from(values[end.index()].unwrap().as_int().unwrap());
+                    for k in 0..(b - a).clamp(0, 1024) {
+                        locals[counter.index()] = I((a + k) as i32);
+                        block(f, params, args, body, values, locals);
+                    }
+                }
+            }
+        }
+    }
+    let mut values = vec![None; f.exprs.len()];
+    let mut locals: Vec<Value> = f.locals.iter().map(|l| Value::zero(l.ty)).collect();
+    block(f, params, args, &f.body, &mut values, &mut locals);
+    values[f.result.index()].unwrap()
+}
+
+fn same_bits(a: Value, b: Value) -> bool {
+    a.ty() == b.ty()
+        && match (a, b) {
+            (Value::Bool(x), Value::Bool(y)) => x == y,
+            (Value::Int(x), Value::Int(y)) => x == y,
+            _ => a
+                .components()
+                .iter()
+                .zip(b.components())
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())),
+        }
+}
+
+#[test]
+fn tape_agrees_with_a_tree_walk_on_hand_built_functions() {
+    let f = branchy();
+    let mut it = Interpreter::new(&f, &no_params()).unwrap();
+    for (u, v) in [
+        (0.75, 1.0),
+        (0.25, 1.0),
+        (0.25, -1.0),
+        (0.5, 0.0),
+        (NAN, 2.0),
+    ] {
+        let args = [F(u), F(v)];
+        assert!(same_bits(
+            it.eval(&args).unwrap(),
+            tree_eval(&f, &no_params(), &args)
+        ));
+    }
+    for (a, b) in [(0, 4), (5, 2), (-3, 0), (0, 5000), (i32::MIN, i32::MAX)] {
+        let f = loop_function(a, b);
+        let found = eval(&f, &no_params(), &[]).unwrap();
+        assert!(
+            same_bits(found, tree_eval(&f, &no_params(), &[])),
+            "{a}..{b}"
+        );
+    }
+}
+
+/// The example shaders exercise the whole prelude (noise, loops, branches,
+/// vectors) through the real front end and autodiff.
+#[test]
+fn tape_agrees_with_a_tree_walk_on_the_examples() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "bump") {
+            continue;
+        }
+        let source = std::fs::read_to_string(&path).unwrap();
+        let compiled = crate::compile(&source, &path.to_string_lossy()).unwrap();
+        let params = ParamValues::defaults(&compiled.module);
+        for f in compiled.module.functions() {
+            let mut it = Interpreter::new(f, &params).unwrap();
+            for k in 0..24 {
+                let args = [F(k as f32 * 0.173 - 1.3), F(0.61 - k as f32 * 0.097)];
+                let found = it.eval(&args).unwrap();
+                let want = tree_eval(f, &params, &args);
+                assert!(
+                    same_bits(found, want),
+                    "{} {} at {args:?}: {found:?} vs {want:?}",
+                    path.display(),
+                    f.name
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 24 * 6, "only {checked} evaluations");
 }
