@@ -1,1 +1,2 @@
-//! Wrinkle runtime.
+//! Wrinkle runtime: the Cranelift JIT host and the software renderer.
+pub mod render;

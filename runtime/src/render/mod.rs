@@ -1,0 +1,2 @@
+//! The software renderer: preview, bake and displacement, driven by the JIT.
+pub mod surface;
