@@ -603,11 +603,13 @@ impl<'a> Differentiator<'a> {
                         |s, x, d| {
                             let (x, lo, hi) = (x[0], x[1], x[2]);
                             if d[1].is_zero() && d[2].is_zero() {
-                                // Constant bounds: dx strictly inside, else 0.
-                                let above = s.binary(B::Lt, lo, x, Bool);
-                                let below = s.binary(B::Lt, x, hi, Bool);
-                                let inside = s.binary(B::And, above, below, Bool);
-                                return Ok(s.t_select(inside, d[0], ZERO, Float));
+                                // Constant bounds: 0 where pinned to a bound
+                                // (x <= lo or x >= hi, SPEC §7), else dx — so a
+                                // NaN bound, which pins nothing, keeps dx.
+                                let at_lo = s.binary(B::Le, x, lo, Bool);
+                                let at_hi = s.binary(B::Ge, x, hi, Bool);
+                                let pinned = s.binary(B::Or, at_lo, at_hi, Bool);
+                                return Ok(s.t_select(pinned, ZERO, d[0], Float));
                             }
                             // Of hi when max(x, lo) >= hi (covers lo > hi,
                             // where clamp returns hi), of lo when x <= lo.

@@ -13,16 +13,28 @@ use crate::ir::{BinaryOp, ConstValue, Literal, Span, Type, UnaryOp};
 use crate::numeric;
 
 /// A checked expression and, when it is a constant expression of int
-/// literals, its value read as a float (SPEC §2's int-literal rule).
+/// literals, its int value (SPEC §2's int-literal rule: where a float is
+/// expected it becomes that value as a float).
 #[derive(Clone, Debug)]
 pub struct Checked {
     pub e: TExpr,
-    pub int_const: Option<f32>,
+    pub int_const: Option<i32>,
+    /// For a `?:` whose arms are both int-literal forms: the same selection
+    /// with float arms, used where a float is expected.
+    pub float_form: Option<Box<TExpr>>,
 }
 
 impl Checked {
     fn plain(e: TExpr) -> Self {
-        Checked { e, int_const: None }
+        Checked {
+            e,
+            int_const: None,
+            float_form: None,
+        }
+    }
+
+    fn int_like(&self) -> bool {
+        self.int_const.is_some() || self.float_form.is_some()
     }
 
     fn error(span: Span) -> Self {
@@ -36,7 +48,7 @@ impl Checked {
     fn info(&self) -> ArgInfo {
         ArgInfo {
             ty: self.e.ty,
-            int_const: self.int_const.is_some(),
+            int_const: self.int_like(),
         }
     }
 }
@@ -106,14 +118,15 @@ fn binary_op(op: BinOp) -> BinaryOp {
     }
 }
 
-/// Folds an int-literal constant under float semantics.
-fn fold_float(op: BinOp, a: f32, b: f32) -> Option<f32> {
+/// Folds an int-literal constant with the run-time int semantics (wrapping,
+/// floored `/` and `%`), as WGSL folds its abstract ints.
+fn fold_int(op: BinOp, a: i32, b: i32) -> Option<i32> {
     match op {
-        BinOp::Add => Some(a + b),
-        BinOp::Sub => Some(a - b),
-        BinOp::Mul => Some(a * b),
-        BinOp::Div => Some(a / b),
-        BinOp::Mod => Some(numeric::float_mod(a, b)),
+        BinOp::Add => Some(a.wrapping_add(b)),
+        BinOp::Sub => Some(a.wrapping_sub(b)),
+        BinOp::Mul => Some(a.wrapping_mul(b)),
+        BinOp::Div => Some(numeric::int_div(a, b)),
+        BinOp::Mod => Some(numeric::int_mod(a, b)),
         _ => None,
     }
 }
@@ -199,15 +212,15 @@ impl<'g> Checker<'g> {
         if c.e.ty == want || c.is_error() {
             return Ok(c.e);
         }
-        let to_float = want == Type::Float && c.int_const.is_some();
-        let to_vector =
-            splat && want.is_vector() && (c.int_const.is_some() || c.e.ty == Type::Float);
+        let to_float = want == Type::Float && c.int_like();
+        let to_vector = splat && want.is_vector() && (c.int_like() || c.e.ty == Type::Float);
         if !to_float && !to_vector {
             return Err(c);
         }
-        let as_float = match c.int_const {
-            Some(v) => float_lit(v, span),
-            None => c.e,
+        let as_float = match (c.int_const, c.float_form) {
+            (Some(v), _) => float_lit(v as f32, span),
+            (None, Some(f)) => *f,
+            (None, None) => c.e,
         };
         if to_float {
             return Ok(as_float);
@@ -290,7 +303,8 @@ impl<'g> Checker<'g> {
                 let v = if negated { -v } else { v };
                 Checked {
                     e: lit(Literal::Int(v as i32), span),
-                    int_const: Some(v as f32),
+                    int_const: Some(v as i32),
+                    float_form: None,
                 }
             }
             None => {
@@ -392,7 +406,8 @@ impl<'g> Checker<'g> {
         }
         match op {
             UnOp::Neg if c.e.ty != Type::Bool => Checked {
-                int_const: c.int_const.map(|v| -v),
+                int_const: c.int_const.map(i32::wrapping_neg),
+                float_form: None,
                 e: TExpr {
                     ty: c.e.ty,
                     kind: TKind::Unary(UnaryOp::Neg, Box::new(c.e)),
@@ -495,12 +510,13 @@ impl<'g> Checker<'g> {
                 }
                 if lt == Type::Int && rt == Type::Int {
                     let int_const = match (l.int_const, r.int_const) {
-                        (Some(a), Some(b)) => fold_float(op, a, b),
+                        (Some(a), Some(b)) => fold_int(op, a, b),
                         _ => None,
                     };
                     return Checked {
                         e: make(l.e, r.e, Type::Int),
                         int_const,
+                        float_form: None,
                     };
                 }
                 // Float arithmetic: the wider operand decides the type.
@@ -531,9 +547,9 @@ impl<'g> Checker<'g> {
         }
         let cond = self.expect(cond, Type::Bool, "the condition of `?:`");
         let (at, bt) = (a.e.ty, b.e.ty);
-        let ty = if at == bt || (at == Type::Float && b.int_const.is_some()) {
+        let ty = if at == bt || (at == Type::Float && b.int_like()) {
             at
-        } else if bt == Type::Float && a.int_const.is_some() {
+        } else if bt == Type::Float && a.int_like() {
             bt
         } else {
             self.err(
@@ -547,8 +563,22 @@ impl<'g> Checker<'g> {
             );
             return Checked::error(span);
         };
-        // A `?:` is never a constant of int literals (its condition is a bool).
-        let int_const = None;
+        // Int-literal arms keep a float twin, for `let t: float = c ? 1 : 2;`.
+        let float_form = if ty == Type::Int && a.int_like() && b.int_like() {
+            match (
+                self.convert(a.clone(), Type::Float, false),
+                self.convert(b.clone(), Type::Float, false),
+            ) {
+                (Ok(fa), Ok(fb)) => Some(Box::new(TExpr {
+                    kind: TKind::Select(Box::new(cond.clone()), Box::new(fa), Box::new(fb)),
+                    ty: Type::Float,
+                    span,
+                })),
+                _ => None,
+            }
+        } else {
+            None
+        };
         let (Ok(ae), Ok(be)) = (self.convert(a, ty, false), self.convert(b, ty, false)) else {
             return Checked::error(span);
         };
@@ -558,7 +588,8 @@ impl<'g> Checker<'g> {
                 ty,
                 span,
             },
-            int_const,
+            int_const: None,
+            float_form,
         }
     }
 
@@ -884,12 +915,13 @@ impl<'g> Checker<'g> {
                     ..one.e.clone()
                 },
                 int_const: one.int_const,
+                float_form: one.float_form.clone(),
             };
         }
         if want == Type::Float
             && let Some(v) = one.int_const
         {
-            return Checked::plain(float_lit(v, span));
+            return Checked::plain(float_lit(v as f32, span));
         }
         if one.e.ty.is_vector() {
             self.err(
