@@ -6,7 +6,8 @@ of floor/step/... by much more than the driver's finite-difference step, and
 kinks are listed separately (flagged `kink`).
 """
 
-from registry import Case, cases, mark_bug, picks, program
+# mark_bug(func, "what is wrong", pick=N) flags cases as known compiler bugs.
+from registry import Case, cases, mark_bug, picks, program  # noqa: F401
 import math
 
 from wref import *  # noqa: F401,F403
@@ -364,11 +365,6 @@ def int_literals(u, v, P):
 
 picks(int_literals, [(k, PTS) for k in range(8)])
 cases(int_literals, (0.95, 0.3, {"pick": 5}), (0.6, 0.4, {"pick": 5}))
-mark_bug(
-    int_literals,
-    "int constant expressions used as floats are folded with float division: `u * (7 / 2)` gives 3.5u, not 3u",
-    pick=6,
-)
 
 
 # ---------------------------------------------------------------- int_semantics
@@ -479,7 +475,6 @@ def conversions(u, v, P):
 
 picks(conversions, [(k, PTS) for k in range(7)])
 cases(conversions, (0.3137, 0.7261, {"pick": 3, "big": 33554435}))
-mark_bug(conversions, "`float(-7 / 2)` is -3.5: the int constant expression is folded as float division", pick=5)
 
 
 # ---------------------------------------------------------------- swizzles
@@ -966,12 +961,6 @@ def syntax(u, v, P):
 
 
 cases(syntax, A, B, C, (0.75, 0.25))
-mark_bug(
-    nonfinite,
-    "clamp with a NaN bound: `clamp(u, 0.0 / 0.0, 2.0)` returns u but its tangent is 0, not u's "
-    "(SPEC §7: lo's tangent only when x <= lo, hi's only when x >= hi; both are false)",
-    pick=14,
-)
 
 
 # ---------------------------------------------------------------- activity
@@ -1062,11 +1051,6 @@ def int_literal_ternary(u, v, P):
 
 
 cases(int_literal_ternary, A, B)
-mark_bug(
-    int_literal_ternary,
-    "`let t: float = u > 0.5 ? 1 : 2;` is refused (\"`t` expects `float`, found `int`\"): "
-    "int-literal arms of a ternary in a float position are not taken as floats",
-)
 
 
 # ---------------------------------------------------------------- inlining
