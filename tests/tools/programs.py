@@ -1131,3 +1131,22 @@ def signed_zero(u, v, P):
 
 
 picks(signed_zero, [(k, [A]) for k in range(6)])
+
+
+# ---------------------------------------------------------------- value_semantics
+
+
+@program("value_semantics.bump")
+def value_semantics(u, v, P):
+    u, v = uv(u, v)
+    a = vec(u, v)
+    b = a.set(0, 5.0)
+    c = a.set(1, 0.0)
+    d = c
+    c = c.set(0, 9.0)
+    for i in range(max(to_int(u * 10.0), 0)):
+        a = a.set(1, a[1] + 1.0)
+    return a[0] + 10.0 * a[1] + 100.0 * b[0] + 1000.0 * b[1] + 10000.0 * c[1] + 1.0e5 * d[0] + 1.0e6 * c[0]
+
+
+cases(value_semantics, (0.25, 0.5), A, B, (-0.4411, 0.7261))
