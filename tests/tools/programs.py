@@ -470,7 +470,7 @@ def conversions(u, v, P):
                 + 16.0 * to_float(u > 0.5) + 32.0 * to_float(v > 0.5) + u)
     if pick == 5:
         return to_float(idiv(-7, 2)) + u
-    return to_float(to_int(u * 100.0)) * 0.01 + u * u
+    return to_float(to_int(u * 10.0)) * 0.1 + u * u
 
 
 picks(conversions, [(k, PTS) for k in range(7)])
@@ -1150,3 +1150,139 @@ def value_semantics(u, v, P):
 
 
 cases(value_semantics, (0.25, 0.5), A, B, (-0.4411, 0.7261))
+
+
+# ---------------------------------------------------------------- prelude_noise
+# Mirrors of compiler/src/prelude/{noise,fractal,worley}.bump.
+
+
+def _wr_fade(t):
+    return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+
+
+def _wr_grad2(cell):
+    a = const(6.2831855) * hash_(cell)
+    return vec(cos(a), sin(a))
+
+
+def _wr_grad3(cell):
+    h = hash_(cell) * 4096.0
+    z = (floor(h) + 0.5) * const(0.00048828125) - 1.0
+    a = const(6.2831855) * fract(h)
+    r = sqrt(1.0 - z * z)
+    return vec(r * cos(a), r * sin(a), z)
+
+
+def _wr_period(period):
+    return max_(round_(period), 1.0)
+
+
+def _wr_perlin_cell2(f, c0, c1):
+    n00 = dot(_wr_grad2(c0), f)
+    n10 = dot(_wr_grad2(vec(c1[0], c0[1])), f - vec(1.0, 0.0))
+    n01 = dot(_wr_grad2(vec(c0[0], c1[1])), f - vec(0.0, 1.0))
+    n11 = dot(_wr_grad2(c1), f - 1.0)
+    w = _wr_fade(f)
+    return const(1.4142135) * mix(mix(n00, n10, w[0]), mix(n01, n11, w[0]), w[1])
+
+
+def _wr_perlin_cell3(f, c0, c1):
+    def corner(x, y, z):
+        return vec((c1 if x else c0)[0], (c1 if y else c0)[1], (c1 if z else c0)[2])
+
+    n = {}
+    for x in (0, 1):
+        for y in (0, 1):
+            for z in (0, 1):
+                n[(x, y, z)] = dot(_wr_grad3(corner(x, y, z)), f - vec(float(x), float(y), float(z)))
+    w = _wr_fade(f)
+    z0 = mix(mix(n[(0, 0, 0)], n[(1, 0, 0)], w[0]), mix(n[(0, 1, 0)], n[(1, 1, 0)], w[0]), w[1])
+    z1 = mix(mix(n[(0, 0, 1)], n[(1, 0, 1)], w[0]), mix(n[(0, 1, 1)], n[(1, 1, 1)], w[0]), w[1])
+    return const(1.1547005) * mix(z0, z1, w[2])
+
+
+def perlin(p, period=None):
+    i = floor(p)
+    cell = _wr_perlin_cell2 if len(p) == 2 else _wr_perlin_cell3
+    if period is None:
+        return cell(p - i, i, i + 1.0)
+    per = _wr_period(period)
+    return cell(p - i, mod(i, per), mod(i + 1.0, per))
+
+
+def value_noise2(p):
+    i = floor(p) + vec(-419.0, 577.0)
+    w = _wr_fade(p - floor(p))
+    a = hash_(i)
+    b = hash_(i + vec(1.0, 0.0))
+    c = hash_(i + vec(0.0, 1.0))
+    d = hash_(i + 1.0)
+    return 2.0 * mix(mix(a, b, w[0]), mix(c, d, w[0]), w[1]) - 1.0
+
+
+def _wr_octave2(q, lacunarity):
+    r = vec(0.8 * q[0] - 0.6 * q[1], 0.6 * q[0] + 0.8 * q[1])
+    return lacunarity * r + vec(19.31, -7.17)
+
+
+def fbm2(p, octaves, lacunarity=2.0, gain=0.5):
+    q = p
+    amp = lift(1.0)
+    total = lift(0.0)
+    norm = lift(0.0)
+    for k in loop_range(0, octaves):
+        total = total + amp * perlin(q)
+        norm = norm + abs_(amp)
+        q = _wr_octave2(q, lift(lacunarity))
+        amp = amp * gain
+    if norm <= 0.0:
+        return lift(0.0)
+    return total / norm
+
+
+def _wr_feature2(key):
+    return 0.5 + 0.8 * (hash2(key + vec(-271.0, 173.0)) - 0.5)
+
+
+def worley2(p):
+    i = floor(p)
+    f = p - i
+    f1 = lift(8.0)
+    f2 = lift(8.0)
+    for y in range(-1, 2):
+        for x in range(-1, 2):
+            o = vec(float(x), float(y))
+            key = i + o
+            d = length(o + _wr_feature2(key) - f)
+            f2 = min_(f2, max_(f1, d))
+            f1 = min_(f1, d)
+    return vec(f1, f2)
+
+
+@program("prelude_noise.bump", {"pick": 0, "scale": 3.7}, tolerance=1e-5)
+def prelude_noise(u, v, P):
+    u, v = uv(u, v)
+    pick = P["pick"]
+    p = vec(u, v) * P["scale"] - vec(1.3, -0.6)
+    if pick == 0:
+        return perlin(p)
+    if pick == 1:
+        return perlin(vec(p, u * v * 2.3 - 0.4))
+    if pick == 2:
+        per = vec(4.0, 3.0)
+        return perlin(p, per) - perlin(p + vec(8.0, -3.0), per) + 0.5 * perlin(p, per)
+    if pick == 3:
+        return value_noise2(p)
+    if pick == 4:
+        return fbm2(p, 4)
+    if pick == 5:
+        w = worley2(p)
+        return w[0] + 3.0 * w[1]
+    return perlin(vec(u, v) * 4.0) + 3.0 * perlin(vec(u, v, 0.5) * 4.0)
+
+
+picks(
+    prelude_noise,
+    [(k, PTS) for k in range(5)] + [(5, [A, B, (-0.3, 1.2)]), (6, [(0.25, 0.75), (0.5, -0.5), (0.3137, 0.7261)])],
+)
+cases(prelude_noise, (0.3137, 0.7261, {"pick": 4, "scale": 5.5}), (0.8213, 0.2119, {"pick": 0, "scale": 40.0}))
