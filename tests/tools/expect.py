@@ -124,10 +124,12 @@ def fmt_param_point(x):
 
 def regenerate(prog, check_only):
     path = os.path.join(OK_DIR, prog.name)
-    with open(path, encoding="utf-8") as f:
-        old = f.read().split("\n")
+    with open(path, encoding="utf-8", newline="") as f:
+        text = f.read()
+    newline = "\r\n" if "\r\n" in text else "\n"
+    old = text.split(newline)
     try:
-        at = old.index(MARKER)
+        at = [line.lstrip("\ufeff") for line in old].index(MARKER)
     except ValueError:
         return [f"{prog.name}: no `{MARKER}` line"], False
     end = at + 1
@@ -144,8 +146,8 @@ def regenerate(prog, check_only):
     new = old[: at + 1] + block + old[end:]
     changed = new != old
     if changed and not check_only:
-        with open(path, "w", encoding="utf-8") as f:
-            f.write("\n".join(new))
+        with open(path, "w", encoding="utf-8", newline="") as f:
+            f.write(newline.join(new))
     return problems, changed
 
 

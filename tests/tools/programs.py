@@ -1286,3 +1286,22 @@ picks(
     [(k, PTS) for k in range(5)] + [(5, [A, B, (-0.3, 1.2)]), (6, [(0.25, 0.75), (0.5, -0.5), (0.3137, 0.7261)])],
 )
 cases(prelude_noise, (0.3137, 0.7261, {"pick": 4, "scale": 5.5}), (0.8213, 0.2119, {"pick": 0, "scale": 40.0}))
+
+
+# ---------------------------------------------------------------- syntax_crlf
+
+
+@program("syntax_crlf.bump")
+def syntax_crlf(u, v, P):
+    u, v = uv(u, v)
+    up = u > 0.5
+    n = 3
+    if up == (v > 0.5):
+        n += 10
+    s = to_float(n)
+    if not up:
+        s = s + u * v
+    return s + u
+
+
+cases(syntax_crlf, A, B, (0.75, 0.8), (0.25, 0.1))
