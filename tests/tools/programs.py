@@ -1225,13 +1225,14 @@ def _wr_octave2(q, lacunarity):
     return lacunarity * r + vec(19.31, -7.17)
 
 
-def fbm2(p, octaves, lacunarity=2.0, gain=0.5):
+def fbm2(p, octaves, lacunarity=2.0, gain=0.5, noise=None):
+    noise = noise or perlin
     q = p
     amp = lift(1.0)
     total = lift(0.0)
     norm = lift(0.0)
     for k in loop_range(0, octaves):
-        total = total + amp * perlin(q)
+        total = total + amp * noise(q)
         norm = norm + abs_(amp)
         q = _wr_octave2(q, lift(lacunarity))
         amp = amp * gain
@@ -1305,3 +1306,24 @@ def syntax_crlf(u, v, P):
 
 
 cases(syntax_crlf, A, B, (0.75, 0.8), (0.25, 0.1))
+
+
+# ---------------------------------------------------------------- prelude_shadow
+
+
+@program("prelude_shadow.bump")
+def prelude_shadow(u, v, P):
+    u, v = uv(u, v)
+
+    def user_perlin2(p):
+        return sin(p[0] * 1.7) * p[1]
+
+    def f_int_float(a, b):
+        return to_float(a) * 10.0 + b
+
+    p = vec(u, v)
+    return (user_perlin2(p) + v * 3.0 + perlin(vec(u, v, 0.3) * 2.5) + f_int_float(1, u) + (u + 2.0)
+            + fbm2(p * 1.5, 3, noise=user_perlin2))
+
+
+cases(prelude_shadow, A, B, C)
