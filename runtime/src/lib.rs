@@ -1,3 +1,3 @@
-//! Wrinkle runtime: the Cranelift JIT host (and, from other modules, the software renderer).
-
+//! Wrinkle runtime: the Cranelift JIT host and the software renderer.
 pub mod jit;
+pub mod render;
