@@ -326,8 +326,19 @@ fn eval(
     let compiled = compile_file(file)?;
     let values = param_values(&compiled, assignments)?;
     let results: Vec<[f32; 3]> = match backend {
-        // The JIT back end joins here once it lands; until then both use the oracle.
-        Backend::Jit | Backend::Interp => {
+        Backend::Jit => {
+            let shader = wrinkle_runtime::jit::JitShader::compile(&compiled.module)
+                .map_err(|e| Failure(format!("error: {e}")))?;
+            let u: Vec<f32> = points.iter().map(|p| p.0).collect();
+            let v: Vec<f32> = points.iter().map(|p| p.1).collect();
+            let n = points.len();
+            let (mut f, mut du, mut dv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            shader
+                .eval_grad(&values, &u, &v, &mut f, &mut du, &mut dv)
+                .map_err(|e| Failure(format!("error: {e}")))?;
+            (0..n).map(|i| [f[i], du[i], dv[i]]).collect()
+        }
+        Backend::Interp => {
             let mut it = interp::Interpreter::new(&compiled.module.height_grad, &values)
                 .map_err(|e| Failure(format!("error: {e}")))?;
             points
