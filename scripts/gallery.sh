@@ -3,10 +3,10 @@
 # sphere (512×512) with `wrinkle preview`, for the README's material gallery.
 #
 # Usage: scripts/gallery.sh [NAME…]   (no names: every example)
-# Run from anywhere; paths are relative to the repository root. Extra
-# per-material preview flags (e.g. round golf-ball dimples on a uv sphere,
-# whose u direction is twice as long as v at the equator) live in
-# `extra_flags` below. Stops at the first failing render.
+# Run from anywhere; paths are relative to the repository root. Per-material
+# preview flags, if one ever needs them, go in `extra_flags` below (none do:
+# the preview's sphere repeats the texture 2×1, so a tile stays square).
+# Stops at the first failing render.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -15,7 +15,6 @@ mkdir -p docs/gallery
 
 extra_flags() {
     case "$1" in
-        golf_ball) echo "--param aspect=2" ;;
         *) echo "" ;;
     esac
 }
