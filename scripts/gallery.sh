@@ -3,9 +3,10 @@
 # sphere (512×512) with `wrinkle preview`, for the README's material gallery.
 #
 # Usage: scripts/gallery.sh [NAME…]   (no names: every example)
-# Run from anywhere; paths are relative to the repository root. Per-material
-# preview flags, if one ever needs them, go in `extra_flags` below (none do:
-# the preview's sphere repeats the texture 2×1, so a tile stays square).
+# Run from anywhere; paths are relative to the repository root. The preview
+# sphere repeats the texture 2×1 (a tile stays square) and faces the camera
+# with u = 1, so a material with one feature centred on the unit plane moves
+# it there with a per-material flag in `extra_flags` below.
 # Stops at the first failing render.
 set -euo pipefail
 
@@ -15,6 +16,7 @@ mkdir -p docs/gallery
 
 extra_flags() {
     case "$1" in
+        wood_rings) echo "--param centre=1.0" ;; # the log's axis in front
         *) echo "" ;;
     esac
 }
