@@ -39,6 +39,15 @@ fn programs() -> Vec<(String, String)> {
             let name = path.file_name().unwrap().to_string_lossy().into_owned();
             (name, std::fs::read_to_string(path).unwrap())
         })
+        .filter(|(name, source)| {
+            // A program whose constants fold to NaN or inf cannot be WGSL yet:
+            // WGSL rejects non-finite constant expressions. Skipped visibly.
+            let skip = source.lines().find(|l| l.starts_with("// wgsl: skip"));
+            if let Some(reason) = skip {
+                eprintln!("SKIPPED {name}: {reason}");
+            }
+            skip.is_none()
+        })
         .collect()
 }
 
