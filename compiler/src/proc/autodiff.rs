@@ -30,7 +30,7 @@
 //!
 //! ## Factored tangents
 //!
-//! A [`Tangent`] is `factor · (base_u, base_v)`: a pair of per-direction
+//! A `Tangent` is `factor · (base_u, base_v)`: a pair of per-direction
 //! tangents times an optional common factor (of the same type, applied
 //! componentwise). Rules multiply the factor, not both directions, so a chain
 //! of scalar operations after one varying value (`sin(length(p) * k) * exp(…)`)
@@ -60,14 +60,15 @@
 //! the value they return, with the same comparisons as the primal (BRIEF:
 //! `min(a, b) = b < a ? b : a`).
 //!
-//! All rules live in one function, [`Differentiator::tangent_rule`], so that
+//! All rules live in one function, `Differentiator::tangent_rule`, so that
 //! they can be reviewed side by side; small emitters on the builder do the
 //! bookkeeping.
 
 use std::collections::HashMap;
-use std::f32::consts::{LN_2, PI};
+use std::f32::consts::LN_2;
 use std::fmt;
 
+use crate::interp::{DEGREES_PER_RADIAN, RADIANS_PER_DEGREE};
 use crate::ir::{
     BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
     Stmt, Type, UnaryOp,
@@ -96,11 +97,11 @@ impl fmt::Display for AutodiffError {
 impl std::error::Error for AutodiffError {}
 
 /// Per-direction tangents (d/du, d/dv) of one value; `None` is an exact zero.
-pub type Pair = [Option<ExprId>; 2];
+type Pair = [Option<ExprId>; 2];
 
 /// The tangents of one value, `factor · base` (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Tangent {
+struct Tangent {
     /// Multiplies both directions of `base`; `None` is 1.
     factor: Option<ExprId>,
     base: Pair,
@@ -440,7 +441,7 @@ impl<'a> Differentiator<'a> {
 
     /// The tangent of `result`, the copy of a primal expression of kind `kind`
     /// (operands already mapped) and type `ty`, from its operands' tangents
-    /// (`tans[i]` belongs to operand `i` in [`operands`] order).
+    /// (`tans[i]` belongs to operand `i` in `operands` order).
     fn tangent_rule(
         &mut self,
         kind: &ExprKind,
@@ -602,11 +603,13 @@ impl<'a> Differentiator<'a> {
                         |s, x, d| {
                             let (x, lo, hi) = (x[0], x[1], x[2]);
                             if d[1].is_zero() && d[2].is_zero() {
-                                // Constant bounds: dx strictly inside, else 0.
-                                let above = s.binary(B::Lt, lo, x, Bool);
-                                let below = s.binary(B::Lt, x, hi, Bool);
-                                let inside = s.binary(B::And, above, below, Bool);
-                                return Ok(s.t_select(inside, d[0], ZERO, Float));
+                                // Constant bounds: 0 where pinned to a bound
+                                // (x <= lo or x >= hi, SPEC §7), else dx — so a
+                                // NaN bound, which pins nothing, keeps dx.
+                                let at_lo = s.binary(B::Le, x, lo, Bool);
+                                let at_hi = s.binary(B::Ge, x, hi, Bool);
+                                let pinned = s.binary(B::Or, at_lo, at_hi, Bool);
+                                return Ok(s.t_select(pinned, ZERO, d[0], Float));
                             }
                             // Of hi when max(x, lo) >= hi (covers lo > hi,
                             // where clamp returns hi), of lo when x <= lo.
@@ -848,9 +851,9 @@ impl<'a> Differentiator<'a> {
                     Builtin::Radians | Builtin::Degrees => {
                         // The same f32 constant the primal multiplies by.
                         let k = if *b == Builtin::Radians {
-                            PI / 180.0
+                            RADIANS_PER_DEGREE
                         } else {
-                            180.0 / PI
+                            DEGREES_PER_RADIAN
                         };
                         let factor = self.constant(k, ty);
                         self.t_scale(factor, t(0))
