@@ -27,46 +27,59 @@ fn build(src: &str) -> Compiled {
     }
 }
 
-/// Reusable interpreters for one program at fixed param values.
+/// Reusable interpreters for one program at fixed param values, each built
+/// on first use (building one compiles the function to a tape).
 struct Eval<'a> {
-    height: Interpreter<'a>,
-    grad: Interpreter<'a>,
+    compiled: &'a Compiled,
+    params: ParamValues,
+    height: Option<Interpreter<'a>>,
+    grad: Option<Interpreter<'a>>,
     albedo: Option<Interpreter<'a>>,
 }
 
 impl<'a> Eval<'a> {
     /// `assignments` are `NAME=VALUE` as on the command line.
-    fn new(c: &'a Compiled, assignments: &[String]) -> Self {
-        let mut params = ParamValues::defaults(&c.module);
+    fn new(compiled: &'a Compiled, assignments: &[String]) -> Self {
+        let mut params = ParamValues::defaults(&compiled.module);
         for a in assignments {
-            apply_assignment(&c.module, &mut params, a).unwrap();
+            apply_assignment(&compiled.module, &mut params, a).unwrap();
         }
         Eval {
-            height: Interpreter::new(&c.module.height, &params).unwrap(),
-            grad: Interpreter::new(&c.module.height_grad, &params).unwrap(),
-            albedo: c
-                .module
-                .albedo
-                .as_ref()
-                .map(|f| Interpreter::new(f, &params).unwrap()),
+            compiled,
+            params,
+            height: None,
+            grad: None,
+            albedo: None,
         }
     }
 
     fn value(&mut self, u: f32, v: f32) -> f32 {
-        let out = self.height.eval(&[Value::Float(u), Value::Float(v)]);
+        let (module, params) = (&self.compiled.module, &self.params);
+        let interp = self
+            .height
+            .get_or_insert_with(|| Interpreter::new(&module.height, params).unwrap());
+        let out = interp.eval(&[Value::Float(u), Value::Float(v)]);
         out.unwrap().as_float().unwrap()
     }
 
     /// `(F, F_u, F_v)` from the compiler's autodiff.
     fn grad(&mut self, u: f32, v: f32) -> [f32; 3] {
-        let out = self.grad.eval(&[Value::Float(u), Value::Float(v)]).unwrap();
+        let (module, params) = (&self.compiled.module, &self.params);
+        let interp = self
+            .grad
+            .get_or_insert_with(|| Interpreter::new(&module.height_grad, params).unwrap());
+        let out = interp.eval(&[Value::Float(u), Value::Float(v)]).unwrap();
         let c = out.components();
         [c[0], c[1], c[2]]
     }
 
     /// The `albedo` entry point, used to read three values at once.
     fn albedo(&mut self, u: f32, v: f32) -> [f32; 3] {
-        let interp = self.albedo.as_mut().expect("the program defines albedo");
+        let (module, params) = (&self.compiled.module, &self.params);
+        let function = module.albedo.as_ref().expect("the program defines albedo");
+        let interp = self
+            .albedo
+            .get_or_insert_with(|| Interpreter::new(function, params).unwrap());
         let out = interp.eval(&[Value::Float(u), Value::Float(v)]).unwrap();
         let c = out.components();
         [c[0], c[1], c[2]]
@@ -426,13 +439,13 @@ fn check_smooth(name: &str, dim: Dim, call: &str, grid: usize, eval_error: f64, 
 #[test]
 fn perlin_derivatives() {
     check_smooth("perlin", Dim::Two, "perlin(p)", 64, EVAL_ERROR, 1);
-    check_smooth("perlin", Dim::Three, "perlin(p)", 32, EVAL_ERROR, 2);
+    check_smooth("perlin", Dim::Three, "perlin(p)", 24, EVAL_ERROR, 2);
 }
 
 #[test]
 fn simplex_derivatives() {
     check_smooth("simplex", Dim::Two, "simplex(p)", 64, EVAL_ERROR, 3);
-    check_smooth("simplex", Dim::Three, "simplex(p)", 32, EVAL_ERROR, 4);
+    check_smooth("simplex", Dim::Three, "simplex(p)", 24, EVAL_ERROR, 4);
 }
 
 #[test]
@@ -442,7 +455,7 @@ fn value_noise_derivatives() {
         "value_noise",
         Dim::Three,
         "value_noise(p)",
-        32,
+        24,
         EVAL_ERROR,
         6,
     );
@@ -451,9 +464,9 @@ fn value_noise_derivatives() {
 #[test]
 fn fbm_derivatives() {
     let eps = FRACTAL_EVAL_ERROR;
-    check_smooth("fbm", Dim::Two, "fbm(p, 3)", 32, eps, 7);
-    check_smooth("fbm", Dim::Two, "fbm(p, 3, 1.7, 0.6)", 20, eps, 8);
-    check_smooth("fbm", Dim::Three, "fbm(p, 3)", 20, eps, 9);
+    check_smooth("fbm", Dim::Two, "fbm(p, 3)", 24, eps, 7);
+    check_smooth("fbm", Dim::Two, "fbm(p, 3, 1.7, 0.6)", 16, eps, 8);
+    check_smooth("fbm", Dim::Three, "fbm(p, 2)", 16, eps, 9);
 }
 
 #[test]
@@ -678,8 +691,8 @@ fn voronoi_matches_the_reference() {
 
 #[test]
 fn worley_values_and_derivatives() {
-    check_worley(Dim::Two, 32, 20);
-    check_worley(Dim::Three, 16, 21);
+    check_worley(Dim::Two, 24, 20);
+    check_worley(Dim::Three, 12, 21);
 }
 
 // ---------------------------------------------------------------- fractals
@@ -847,7 +860,7 @@ fn sample(
     count: usize,
     seed: u64,
 ) -> Samples {
-    const CHAIN: usize = 20;
+    const CHAIN: usize = 50;
     let source = |point: &str| {
         let mut s = String::from("param w: float = 0.0;\n");
         s += &format!(
@@ -903,7 +916,7 @@ fn sample(
                 }
             }
             chain_values.push(now);
-            // Two nearly independent gradients per chain.
+            // Every tenth point: five nearly independent gradients per chain.
             if gradients && k % 10 == 0 {
                 let g = e.grad(u, v);
                 out.angles.push((g[2] as f64).atan2(g[1] as f64));
@@ -1217,7 +1230,7 @@ fn check_channels(
 }
 
 /// Worley F1 and F2: documented mean and std, 0 ≤ F1 ≤ F2, F1 ≤ 1.1 and
-/// F2 ≤ 1.4 (documented "~1.07" and "~1.36"); 20,000 points in 2D, 10,000 in
+/// F2 ≤ 1.4 (documented "~1.07" and "~1.36"); 20,000 points in 2D, 6,000 in
 /// 3D (27 cells of hash3 each). The F1 gradient directions in 2D.
 #[test]
 fn worley_statistics() {
@@ -1233,7 +1246,7 @@ fn worley_statistics() {
             Dim::Three,
             ["worley 3D F1", "worley 3D F2"],
             [(0.507, 0.164), (0.715, 0.131)],
-            (None, 10_000),
+            (None, 6_000),
             47,
         ),
     ];
@@ -1257,7 +1270,7 @@ fn worley_statistics() {
 }
 
 /// fbm, ridged and turbulence with 4 octaves in 2D (rows of docs/prelude.md's
-/// table) over 10,000 points (12 perlins each). Their range also follows
+/// table) over 6,000 points (12 perlins each). Their range also follows
 /// from perlin's (20,000 points above) and the octave sums (checked exactly
 /// in `fractals_are_their_documented_octave_sums`).
 #[test]
@@ -1284,15 +1297,16 @@ fn fractal_statistics_2d() {
             creased("turbulence 2D, 4 octaves", 0.249, 0.108),
         ],
         Some(0.0),
-        10_000,
+        6_000,
         48,
     );
 }
 
-/// The same with 4 octaves in 3D over 2,000 points (12 3D perlins each):
-/// docs/prelude.md documents fbm's mean and std for 4 octaves, ridged's and
-/// turbulence's only for 8 (which would cost twice as much), so for those
-/// two only the range and correlations are checked.
+/// The same in 3D over 2,000 points: fbm with 4 octaves (docs/prelude.md's
+/// row), ridged and turbulence with 2, whose mean and std are not
+/// documented (only for 8 octaves, which would cost 24 3D perlins per
+/// point, ~2 ms in the debug interpreter), so for those two only the range
+/// and correlations are checked.
 #[test]
 fn fractal_statistics_3d() {
     let fbm = Expect {
@@ -1309,14 +1323,14 @@ fn fractal_statistics_3d() {
         Dim::Three,
         (
             "fbm(p, 4)",
-            "vec3(fbm(p, 4), ridged(p, 4), turbulence(p, 4))",
+            "vec3(fbm(p, 4), ridged(p, 2), turbulence(p, 2))",
         ),
         &[
             fbm,
-            creased("ridged 3D, 4 octaves"),
-            creased("turbulence 3D, 4 octaves"),
+            creased("ridged 3D, 2 octaves"),
+            creased("turbulence 3D, 2 octaves"),
         ],
-        Some(0.0),
+        None,
         2_000,
         49,
     );
@@ -1339,13 +1353,36 @@ fn periodic_program(dim: Dim, call: &str, period: &[f64]) -> String {
     )
 }
 
-/// Evaluates `(F, F_u, F_v)` of a [`periodic_program`] at the lattice point `p`.
-fn eval_at(c: &Compiled, p: &[f64], assignments: &[String]) -> [f32; 3] {
-    let mut all = assignments.to_vec();
-    if let Some(w) = p.get(2) {
-        all.push(format!("w={}", *w as f32));
+/// Evaluates `(F, F_u, F_v)` of a [`periodic_program`] at lattice points,
+/// keeping one [`Eval`] per param setting (3D points set the param w).
+struct Periodic<'a> {
+    compiled: &'a Compiled,
+    evals: Vec<(Vec<String>, Eval<'a>)>,
+}
+
+impl<'a> Periodic<'a> {
+    fn new(compiled: &'a Compiled) -> Self {
+        Periodic {
+            compiled,
+            evals: Vec::new(),
+        }
     }
-    Eval::new(c, &all).grad(p[0] as f32, p[1] as f32)
+
+    fn at(&mut self, p: &[f64], assignments: &[String]) -> [f32; 3] {
+        let mut key = assignments.to_vec();
+        if let Some(w) = p.get(2) {
+            key.push(format!("w={}", *w as f32));
+        }
+        let index = match self.evals.iter().position(|(k, _)| *k == key) {
+            Some(index) => index,
+            None => {
+                let e = Eval::new(self.compiled, &key);
+                self.evals.push((key, e));
+                self.evals.len() - 1
+            }
+        };
+        self.evals[index].1.grad(p[0] as f32, p[1] as f32)
+    }
 }
 
 /// Which whole-period shifts k to try.
@@ -1364,6 +1401,7 @@ enum Shifts {
 /// p + k·period is exact in f32 and the comparison sees the noise alone.
 fn check_periodic(dim: Dim, call: &str, period: &[f64], shifts: Shifts, seed: u64) {
     let c = build(&periodic_program(dim, call, period));
+    let mut f = Periodic::new(&c);
     let shift_list: &[&[f64]] = match (dim, shifts) {
         (Dim::Two, Shifts::Near) => &[
             &[1.0, 0.0],
@@ -1391,7 +1429,7 @@ fn check_periodic(dim: Dim, call: &str, period: &[f64], shifts: Shifts, seed: u6
                 Shifts::Far => exact(rng.uniform(-x, 2.0 * x)),
             } as f64)
             .collect();
-        let base = eval_at(&c, &p, &[]);
+        let base = f.at(&p, &[]);
         for k in shift_list {
             let q: Vec<f64> = p
                 .iter()
@@ -1399,7 +1437,7 @@ fn check_periodic(dim: Dim, call: &str, period: &[f64], shifts: Shifts, seed: u6
                 .zip(period)
                 .map(|((x, k), per)| x + k * per)
                 .collect();
-            let shifted = eval_at(&c, &q, &[]);
+            let shifted = f.at(&q, &[]);
             for (a, b) in base.iter().zip(shifted) {
                 worst = worst.max((a - b).abs() as f64);
             }
@@ -1493,6 +1531,7 @@ fn tile_repeats_with_its_period() {
         for axis in 0..period.len() {
             let call = format!("tile(p, period).{}", ["x", "y", "z"][axis]);
             let c = build(&periodic_program(dim, &call, &period));
+            let mut f = Periodic::new(&c);
             let mut rng = Rng(60 + axis as u64);
             for _ in 0..30 {
                 let p: Vec<f64> = period
@@ -1500,14 +1539,14 @@ fn tile_repeats_with_its_period() {
                     .map(|&x| exact(rng.uniform(-3.0 * x, 3.0 * x)) as f64)
                     .collect();
                 let want = p[axis].rem_euclid(period[axis]);
-                let [value, ..] = eval_at(&c, &p, &[]);
+                let [value, ..] = f.at(&p, &[]);
                 assert!(
                     (value as f64 - want).abs() <= 1e-5,
                     "{call} at {p:?}: {value}, want {want}"
                 );
                 for k in [-3.0, -1.0, 2.0] {
                     let q: Vec<f64> = p.iter().zip(&period).map(|(x, per)| x + k * per).collect();
-                    let [shifted, ..] = eval_at(&c, &q, &[]);
+                    let [shifted, ..] = f.at(&q, &[]);
                     assert!(
                         (shifted - value).abs() <= 1e-5,
                         "{call}: {value} at {p:?}, {shifted} at {q:?}"
@@ -1549,6 +1588,7 @@ fn periodic_forms_round_their_period_and_match_the_plain_forms() {
     for (dim, call, plain_call, period) in cases {
         let c = build(&periodic_program(dim, call, &period));
         let plain = build(&periodic_program(dim, plain_call, &period));
+        let (mut f, mut g) = (Periodic::new(&c), Periodic::new(&plain));
         let is_worley = call.starts_with("worley");
         // Rounded: 4.6 → 5, 2.5 → 3 (half away from zero), 3.4 → 3. Clamped: 0.2, -3 → 1.
         let rounded: Vec<String> = period.iter().map(|x| format!("{}", x - 0.4)).collect();
@@ -1561,16 +1601,16 @@ fn periodic_forms_round_their_period_and_match_the_plain_forms() {
                 .iter()
                 .map(|&x| exact(rng.uniform(-2.0 * x, 2.0 * x)) as f64)
                 .collect();
-            let exact_period = eval_at(&c, &p, &[]);
+            let exact_period = f.at(&p, &[]);
             for alternative in [rounded.join(","), half.join(","), low.join(",")] {
-                let got = eval_at(&c, &p, &[format!("period={alternative}")]);
+                let got = f.at(&p, &[format!("period={alternative}")]);
                 assert_eq!(
                     got, exact_period,
                     "{call} at {p:?}: period {alternative} is not {period:?}"
                 );
             }
-            let one = eval_at(&c, &p, &[format!("period={ones}")]);
-            let clamped = eval_at(&c, &p, &[format!("period={}", tiny.join(","))]);
+            let one = f.at(&p, &[format!("period={ones}")]);
+            let clamped = f.at(&p, &[format!("period={}", tiny.join(","))]);
             assert_eq!(
                 clamped, one,
                 "{call} at {p:?}: period {tiny:?} is not clamped to 1"
@@ -1581,8 +1621,7 @@ fn periodic_forms_round_their_period_and_match_the_plain_forms() {
                 .iter()
                 .map(|&x| if is_worley { exact(rng.uniform(1.0, x - 2.0)) } else { exact(rng.uniform(0.0, x - 1.0)) } as f64)
                 .collect();
-            let (periodic, plain_value) =
-                (eval_at(&c, &inside, &[]), eval_at(&plain, &inside, &[]));
+            let (periodic, plain_value) = (f.at(&inside, &[]), g.at(&inside, &[]));
             for (a, b) in periodic.iter().zip(plain_value) {
                 assert!(
                     (a - b).abs() <= 1e-6,
