@@ -1,3 +1,4 @@
-//! Back ends: lowering the flat IR to target code.
+//! Back ends: each lowers the flat IR of [`crate::ir`] to a target representation.
 
+pub mod clif;
 pub mod wgsl;
