@@ -1,2 +1,5 @@
 //! The software renderer: preview, bake and displacement, driven by the JIT.
+pub mod displace;
+pub mod mesh;
+pub mod raster;
 pub mod surface;
