@@ -282,39 +282,24 @@ pub fn displace_with_heights(
             }
         })
         .collect();
-    let needs_faces = match method {
-        NormalMethod::FaceAverage => vec![true; vertices.len()],
+    let analytic: Vec<Option<Vec3>> = match method {
+        NormalMethod::FaceAverage => vec![None; vertices.len()],
         NormalMethod::Analytic => mesh
             .vertices
-            .iter()
-            .zip(&vertices)
-            .map(|(original, displaced)| {
-                analytic_normal(original, displaced.dpdu, displaced.dpdv).is_none()
-            })
+            .par_iter()
+            .zip(vertices.par_iter())
+            .map(|(original, displaced)| analytic_normal(original, displaced))
             .collect(),
     };
-    let face_normals = if needs_faces.iter().any(|&b| b) {
-        Some(face_average_normals(
-            &mesh.vertices,
-            &vertices,
-            &mesh.triangles,
-        ))
+    let face_normals = if analytic.iter().any(Option::is_none) {
+        face_average_normals(&mesh.vertices, &vertices, &mesh.triangles)
     } else {
-        None
+        Vec::new()
     };
     for (i, vertex) in vertices.iter_mut().enumerate() {
-        let original = &mesh.vertices[i];
-        let analytic = if needs_faces[i] {
-            None
-        } else {
-            analytic_normal(original, vertex.dpdu, vertex.dpdv)
-        };
-        let from_faces = face_normals
-            .as_ref()
-            .and_then(|normals| normals.get(i).copied())
-            .filter(|n| *n != Vec3::ZERO);
+        let from_faces = face_normals.get(i).copied().filter(|n| *n != Vec3::ZERO);
         // Last resort: keep the undisplaced normal.
-        vertex.n = analytic.or(from_faces).unwrap_or(vertex.n);
+        vertex.n = analytic[i].or(from_faces).unwrap_or(vertex.n);
     }
     Mesh {
         vertices,
@@ -322,21 +307,38 @@ pub fn displace_with_heights(
     }
 }
 
-/// `normalize(P'_u × P'_v)`, oriented like the original normal; `None` when
-/// the original frame is degenerate or the result is unusable.
-fn analytic_normal(original: &SurfaceSample, dpdu: Vec3, dpdv: Vec3) -> Option<Vec3> {
+/// The displaced normal at one vertex from the analytic tangents:
+/// `normalize(P'_u × P'_v)`, oriented like the original normal.
+///
+/// Where one tangent collapses (a sphere's pole: P_u = 0) the cross product
+/// is meaningless; there the normal is tilted by F's slope along the
+/// remaining tangent instead, `n − F_v P_v / |P_v|²` (the same first-order
+/// formula, restricted to the direction that still carries information).
+/// `None` when neither works (both tangents collapsed or parallel, or no
+/// normal): the caller falls back to face normals.
+fn analytic_normal(original: &SurfaceSample, displaced: &SurfaceSample) -> Option<Vec3> {
     let n = original.n.normalize_or_zero();
-    let frame = original.dpdu.cross(original.dpdv);
-    let scale = original.dpdu.length_squared() + original.dpdv.length_squared();
-    // A vanishing P_u × P_v relative to the tangents' size means the
-    // parameterisation collapses here (a pole): the cross product of the
-    // displaced tangents would point anywhere.
-    if n == Vec3::ZERO || !(frame.length() > 1e-4 * scale) {
+    if n == Vec3::ZERO {
         return None;
     }
-    let sign = if frame.dot(n) < 0.0 { -1.0 } else { 1.0 };
-    let displaced = (sign * dpdu.cross(dpdv)).normalize_or_zero();
-    (displaced != Vec3::ZERO && displaced.is_finite()).then_some(displaced)
+    let (pu, pv) = (original.dpdu, original.dpdv);
+    let frame = pu.cross(pv);
+    let (lu, lv) = (pu.length_squared(), pv.length_squared());
+    let scale = lu + lv;
+    let usable = |v: Vec3| (v != Vec3::ZERO && v.is_finite()).then_some(v);
+    if frame.length() > 1e-4 * scale {
+        let sign = if frame.dot(n) < 0.0 { -1.0 } else { 1.0 };
+        return usable((sign * displaced.dpdu.cross(displaced.dpdv)).normalize_or_zero());
+    }
+    // F_u and F_v as displace_with_heights folded them into the tangents.
+    let (fu, fv) = ((displaced.dpdu - pu).dot(n), (displaced.dpdv - pv).dot(n));
+    let (u_ok, v_ok) = (lu > 1e-6 * scale, lv > 1e-6 * scale);
+    let slope = match (u_ok, v_ok) {
+        (true, false) => fu * pu / lu,
+        (false, true) => fv * pv / lv,
+        _ => return None,
+    };
+    usable((n - (slope - slope.dot(n) * n)).normalize_or_zero())
 }
 
 /// Area-weighted vertex normals of the displaced triangles. Each triangle's
@@ -451,16 +453,17 @@ mod tests {
     }
 
     #[test]
-    fn degenerate_frames_fall_back_to_faces() {
+    fn a_collapsed_tangent_uses_the_remaining_slope() {
+        // P_u = 0 at vertex 0 (a pole): the normal tilts by F_v along P_v.
         let mut mesh = plane_mesh();
         mesh.vertices[0].dpdu = Vec3::ZERO;
-        let out = displace_with_heights(
-            &mesh,
-            &[0.1; 4],
-            &[0.0; 4],
-            &[0.0; 4],
-            NormalMethod::Analytic,
-        );
+        let fv = [0.5, 0.0, 0.0, 0.0];
+        let out = displace_with_heights(&mesh, &[0.1; 4], &[0.0; 4], &fv, NormalMethod::Analytic);
+        let want = Vec3::new(0.0, -0.5, 1.0).normalize();
+        assert!((out.vertices[0].n - want).length() < 1e-6, "{}", out.vertices[0].n);
+        // Both collapsed: the displaced faces decide.
+        mesh.vertices[0].dpdv = Vec3::ZERO;
+        let out = displace_with_heights(&mesh, &[0.1; 4], &[0.0; 4], &fv, NormalMethod::Analytic);
         assert!((out.vertices[0].n - Vec3::Z).length() < 1e-6);
     }
 
