@@ -113,7 +113,8 @@ impl MeshSurface {
             if m.indices.is_empty() {
                 continue;
             }
-            let label = if model.name.is_empty() {
+            // tobj names objects without an `o` line "unnamed_object".
+            let label = if model.name.is_empty() || model.name == "unnamed_object" {
                 name.to_string()
             } else {
                 format!("{name} (object `{}`)", model.name)
