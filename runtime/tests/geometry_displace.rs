@@ -102,8 +102,16 @@ fn bumps_rise_above_a_plane_edge_seen_at_a_grazing_angle() {
     let plane = TestPlane { half: 1.0 };
     let size = (200, 120);
     let render = |h: f32, k: f32| {
-        render_displaced(&plane, &shader, &params_hk(h, k), &camera, size, Some(128), &white)
-            .unwrap()
+        render_displaced(
+            &plane,
+            &shader,
+            &params_hk(h, k),
+            &camera,
+            size,
+            Some(128),
+            &white,
+        )
+        .unwrap()
     };
     let flat = render(0.0, 0.0);
     let bumpy = render(0.1, 0.1);
@@ -156,8 +164,7 @@ fn constant_height_keeps_sphere_normals_radial() {
 #[test]
 fn a_ramp_tilts_the_displaced_plane_normal() {
     // F = 0.25·u on the plane [-1,1]² (P_u = (2,0,0)): N' ∝ (−0.25, 0, 2).
-    let (shader, params) =
-        shader("fn height(u: float, v: float) -> float { return 0.25 * u; }");
+    let (shader, params) = shader("fn height(u: float, v: float) -> float { return 0.25 * u; }");
     let camera = CameraSpec {
         eye: Vec3::new(0.0, 0.0, 3.0),
         target: Vec3::ZERO,
@@ -227,7 +234,10 @@ fn the_nearer_of_two_overlapping_quads_wins() {
     for mesh in [concat(&near, &far), concat(&far, &near)] {
         let frame = render_mesh(&mesh, None, &camera, size, &marker).unwrap();
         let centre = frame.pixel(40, 40);
-        assert!((centre[0] - 1.0).abs() < 1e-4, "the nearer quad must win in the overlap");
+        assert!(
+            (centre[0] - 1.0).abs() < 1e-4,
+            "the nearer quad must win in the overlap"
+        );
         assert!((centre[1] - 0.5).abs() < 1e-6);
         // Depth is the view distance to the nearer quad.
         assert!((frame.depth[40 * 80 + 40] - 4.5).abs() < 1e-3);
@@ -296,7 +306,9 @@ fn interpolation_is_perspective_correct() {
                 continue;
             };
             let dir = pixel_ray(&camera, size, x, y);
-            let (t, hit) = plane.intersect(camera.eye, dir, 0.0, f32::INFINITY).unwrap();
+            let (t, hit) = plane
+                .intersect(camera.eye, dir, 0.0, f32::INFINITY)
+                .unwrap();
             worst = worst.max((sample.uv - hit.uv).length());
             let depth = t * dir.dot((camera.target - camera.eye).normalize());
             assert!((visibility.depth[index] - depth).abs() < 1e-3 * depth);
@@ -351,9 +363,21 @@ fn bad_params_and_sizes_are_errors() {
     let run = |params, size, tess| {
         render_displaced(&sphere, &shader, params, &camera, size, tess, &white)
     };
-    assert!(matches!(run(&wrong, (8, 8), None), Err(DisplaceError::Jit(_))));
+    assert!(matches!(
+        run(&wrong, (8, 8), None),
+        Err(DisplaceError::Jit(_))
+    ));
     let ok = params_hk(0.0, 0.0);
-    assert!(matches!(run(&ok, (0, 8), None), Err(DisplaceError::Size(_))));
-    assert!(matches!(run(&ok, (8, 8), Some(0)), Err(DisplaceError::Size(_))));
-    assert!(matches!(run(&ok, (8, 8), Some(1 << 20)), Err(DisplaceError::Size(_))));
+    assert!(matches!(
+        run(&ok, (0, 8), None),
+        Err(DisplaceError::Size(_))
+    ));
+    assert!(matches!(
+        run(&ok, (8, 8), Some(0)),
+        Err(DisplaceError::Size(_))
+    ));
+    assert!(matches!(
+        run(&ok, (8, 8), Some(1 << 20)),
+        Err(DisplaceError::Size(_))
+    ));
 }

@@ -98,7 +98,10 @@ fn an_obj_without_uvs_is_a_clear_error() {
     let message = err.to_string();
     println!("{message}");
     assert!(matches!(err, MeshError::NoUvs(_)));
-    assert!(message.contains("no_uvs.obj") && message.contains("vt"), "{message}");
+    assert!(
+        message.contains("no_uvs.obj") && message.contains("vt"),
+        "{message}"
+    );
     let missing = MeshSurface::from_obj_path(&asset("does_not_exist.obj")).unwrap_err();
     assert!(matches!(missing, MeshError::Obj(_)));
     assert!(missing.to_string().contains("does_not_exist.obj"));
@@ -110,15 +113,23 @@ fn an_obj_without_uvs_is_a_clear_error() {
 fn a_ray_hit_interpolates_the_frame_and_uv() {
     let quad = MeshSurface::from_obj_path(&asset("quad.obj")).unwrap();
     let origin = Vec3::new(0.3, 0.6, 2.0);
-    let (t, s) = quad.intersect(origin, -Vec3::Z, 0.0, f32::INFINITY).unwrap();
+    let (t, s) = quad
+        .intersect(origin, -Vec3::Z, 0.0, f32::INFINITY)
+        .unwrap();
     assert!((t - 2.0).abs() < 1e-6);
     assert!((s.uv - Vec2::new(0.3, 0.6)).length() < 1e-6);
     assert!(close(s.p, Vec3::new(0.3, 0.6, 0.0)));
     assert!(close(s.n, Vec3::Z) && close(s.dpdu, Vec3::X) && close(s.dpdv, Vec3::Y));
     // Outside the quad, beyond t_max, or behind the origin: no hit.
-    assert!(quad.intersect(Vec3::new(1.5, 0.5, 2.0), -Vec3::Z, 0.0, f32::INFINITY).is_none());
+    assert!(
+        quad.intersect(Vec3::new(1.5, 0.5, 2.0), -Vec3::Z, 0.0, f32::INFINITY)
+            .is_none()
+    );
     assert!(quad.intersect(origin, -Vec3::Z, 0.0, 1.5).is_none());
-    assert!(quad.intersect(origin, Vec3::Z, 0.0, f32::INFINITY).is_none());
+    assert!(
+        quad.intersect(origin, Vec3::Z, 0.0, f32::INFINITY)
+            .is_none()
+    );
 }
 
 /// A sphere mesh from the test sphere's tessellation, jittered so the BVH
@@ -202,12 +213,24 @@ fn a_displaced_mesh_grows_its_silhouette() {
     };
     let white = |_: &ShadeInput| [1.0; 3];
     let render = |h: f32| {
-        render_displaced(&cube, &shader, &params_hk(h, 0.0), &camera, (96, 96), Some(16), &white)
-            .unwrap()
+        render_displaced(
+            &cube,
+            &shader,
+            &params_hk(h, 0.0),
+            &camera,
+            (96, 96),
+            Some(16),
+            &white,
+        )
+        .unwrap()
     };
     let flat = render(0.0);
     let grown = render(0.2);
-    println!("cube: {} pixels, displaced by 0.2: {}", flat.covered(), grown.covered());
+    println!(
+        "cube: {} pixels, displaced by 0.2: {}",
+        flat.covered(),
+        grown.covered()
+    );
     assert!(flat.covered() > 1500);
     // Faces move outwards by 0.2 on a cube of side 2: up to 1.2² larger,
     // less the cracks that open along the hard edges (each face has its own

@@ -460,7 +460,11 @@ mod tests {
         let fv = [0.5, 0.0, 0.0, 0.0];
         let out = displace_with_heights(&mesh, &[0.1; 4], &[0.0; 4], &fv, NormalMethod::Analytic);
         let want = Vec3::new(0.0, -0.5, 1.0).normalize();
-        assert!((out.vertices[0].n - want).length() < 1e-6, "{}", out.vertices[0].n);
+        assert!(
+            (out.vertices[0].n - want).length() < 1e-6,
+            "{}",
+            out.vertices[0].n
+        );
         // Both collapsed: the displaced faces decide.
         mesh.vertices[0].dpdv = Vec3::ZERO;
         let out = displace_with_heights(&mesh, &[0.1; 4], &[0.0; 4], &fv, NormalMethod::Analytic);

@@ -607,7 +607,7 @@ impl Bvh {
                 2
             };
             let (a_lo, a_extent) = (clo[axis], extent[axis]);
-            if !(a_extent > 0.0) {
+            if a_extent.is_nan() || a_extent <= 0.0 {
                 leaf(&mut nodes);
                 continue;
             }

@@ -473,8 +473,8 @@ pub fn rasterize(
     let bands = height.div_ceil(BAND_ROWS);
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
     for (k, t) in screen.iter().enumerate() {
-        for band in (t.y0 as usize / BAND_ROWS)..=(t.y1 as usize / BAND_ROWS) {
-            bins[band].push(k as u32);
+        for bin in &mut bins[t.y0 as usize / BAND_ROWS..=t.y1 as usize / BAND_ROWS] {
+            bin.push(k as u32);
         }
     }
 

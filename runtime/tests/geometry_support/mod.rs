@@ -136,7 +136,10 @@ impl Surface for TestPlane {
     }
 
     fn bounds(&self) -> (Vec3, Vec3) {
-        (Vec3::new(-self.half, -self.half, 0.0), Vec3::new(self.half, self.half, 0.0))
+        (
+            Vec3::new(-self.half, -self.half, 0.0),
+            Vec3::new(self.half, self.half, 0.0),
+        )
     }
 }
 
