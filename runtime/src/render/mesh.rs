@@ -61,7 +61,7 @@ impl fmt::Display for MeshError {
 impl std::error::Error for MeshError {}
 
 /// Subdivision stops before the mesh would exceed this many triangles.
-pub const MAX_SUBDIVIDED_TRIANGLES: usize = 1 << 22;
+pub const MAX_SUBDIVIDED_TRIANGLES: usize = 1 << 21;
 
 /// A UV-mapped triangle mesh with per-vertex tangent frames and a BVH.
 #[derive(Clone, Debug)]
@@ -311,6 +311,10 @@ struct Corner {
 /// which is averaged into the corner's vertex.
 struct TangentInput<'a> {
     mesh: &'a Mesh,
+    /// The triangles MikkTSpace sees: those without coincident corners.
+    /// It handles the others with a scan over all corners each (quadratic
+    /// for a sphere's pole fans), and they have no tangent plane anyway.
+    faces: Vec<[u32; 3]>,
     dpdu: Vec<Vec3>,
     dpdv: Vec<Vec3>,
     reports: Vec<u32>,
@@ -318,7 +322,7 @@ struct TangentInput<'a> {
 
 impl mikktspace::Geometry for TangentInput<'_> {
     fn num_faces(&self) -> usize {
-        self.mesh.triangles.len()
+        self.faces.len()
     }
 
     fn num_vertices_of_face(&self, _face: usize) -> usize {
@@ -347,7 +351,7 @@ impl mikktspace::Geometry for TangentInput<'_> {
         face: usize,
         vert: usize,
     ) {
-        let Some(&index) = self.mesh.triangles.get(face).and_then(|t| t.get(vert)) else {
+        let Some(&index) = self.faces.get(face).and_then(|t| t.get(vert)) else {
             return;
         };
         let i = index as usize;
@@ -359,8 +363,7 @@ impl mikktspace::Geometry for TangentInput<'_> {
 
 impl TangentInput<'_> {
     fn vertex(&self, face: usize, vert: usize) -> SurfaceSample {
-        self.mesh
-            .triangles
+        self.faces
             .get(face)
             .and_then(|t| t.get(vert))
             .and_then(|&i| self.mesh.vertices.get(i as usize))
@@ -378,8 +381,23 @@ impl TangentInput<'_> {
 /// Fills every vertex's `dpdu`/`dpdv` from MikkTSpace.
 fn tangent_frames(mesh: &mut Mesh) -> Result<(), MeshError> {
     let count = mesh.vertices.len();
+    let faces: Vec<[u32; 3]> = mesh
+        .triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|i| mesh.vertices[i as usize].p);
+            a != b && b != c && a != c
+        })
+        .copied()
+        .collect();
+    if faces.is_empty() {
+        return Err(MeshError::Invalid(
+            "every triangle is degenerate (coincident corners)".into(),
+        ));
+    }
     let mut input = TangentInput {
         mesh,
+        faces,
         dpdu: vec![Vec3::ZERO; count],
         dpdv: vec![Vec3::ZERO; count],
         reports: vec![0; count],
@@ -700,19 +718,38 @@ impl Bvh {
         t_min: f32,
         t_max: f32,
     ) -> Option<(f32, u32, f32, f32)> {
+        self.traverse(origin, dir, t_min, t_max, &mut 0)
+    }
+
+    /// [`Bvh::intersect`], counting the nodes visited (for tests of the
+    /// tree's quality).
+    fn traverse(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        t_max: f32,
+        visits: &mut u32,
+    ) -> Option<(f32, u32, f32, f32)> {
         if self.nodes.is_empty() || !origin.is_finite() || !dir.is_finite() {
             return None;
         }
         let inv_dir = dir.recip();
         let mut best: Option<(f32, u32, f32, f32)> = None;
         let mut limit = t_max;
-        let mut stack: Vec<u32> = Vec::with_capacity(64);
-        stack.push(0);
-        while let Some(index) = stack.pop() {
-            let node = &self.nodes[index as usize];
-            if slab(node.lo, node.hi, origin, inv_dir, t_min, limit).is_none() {
+        // (node, entry distance): a node whose box is entered beyond the
+        // nearest hit so far is skipped without another box test.
+        let mut stack: Vec<(u32, f32)> = Vec::with_capacity(64);
+        let root = &self.nodes[0];
+        if let Some(enter) = slab(root.lo, root.hi, origin, inv_dir, t_min, limit) {
+            stack.push((0, enter));
+        }
+        while let Some((index, enter)) = stack.pop() {
+            if enter > limit {
                 continue;
             }
+            *visits += 1;
+            let node = &self.nodes[index as usize];
             if node.count > 0 {
                 let first = node.first as usize;
                 for tri in &self.triangles[first..first + node.count as usize] {
@@ -728,10 +765,10 @@ impl Bvh {
             let tl = slab_node(&self.nodes[l as usize], origin, inv_dir, t_min, limit);
             let tr = slab_node(&self.nodes[r as usize], origin, inv_dir, t_min, limit);
             match (tl, tr) {
-                (Some(a), Some(b)) if a <= b => stack.extend([r, l]),
-                (Some(_), Some(_)) => stack.extend([l, r]),
-                (Some(_), None) => stack.push(l),
-                (None, Some(_)) => stack.push(r),
+                (Some(a), Some(b)) if a <= b => stack.extend([(r, b), (l, a)]),
+                (Some(a), Some(b)) => stack.extend([(l, a), (r, b)]),
+                (Some(a), None) => stack.push((l, a)),
+                (None, Some(b)) => stack.push((r, b)),
                 (None, None) => {}
             }
         }
@@ -872,6 +909,53 @@ mod tests {
             MeshSurface::from_triangles(&nan, &t, None, &[[0, 1, 2]]),
             Err(MeshError::Invalid(_))
         ));
+    }
+
+    #[test]
+    fn the_bvh_visits_few_nodes() {
+        // A 128 × 64 UV sphere grid (16k triangles): rays from outside at
+        // its centre should touch a few dozen nodes, not thousands.
+        let (nu, nv) = (128u32, 64u32);
+        let mut positions = Vec::new();
+        let mut uvs = Vec::new();
+        for j in 0..=nv {
+            for i in 0..=nu {
+                let (u, v) = (i as f32 / nu as f32, j as f32 / nv as f32);
+                let (phi, theta) = (std::f32::consts::TAU * u, std::f32::consts::PI * v);
+                positions.push(Vec3::new(
+                    phi.cos() * theta.sin(),
+                    phi.sin() * theta.sin(),
+                    theta.cos(),
+                ));
+                uvs.push(Vec2::new(u, v));
+            }
+        }
+        let id = |i: u32, j: u32| j * (nu + 1) + i;
+        let mut triangles = Vec::new();
+        for j in 0..nv {
+            for i in 0..nu {
+                triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let surface = MeshSurface::from_triangles(&positions, &uvs, None, &triangles).unwrap();
+        let rays = 500;
+        let mut visits = 0;
+        for k in 0..rays {
+            let a = k as f32 * 0.618;
+            let origin = Vec3::new(3.0 * a.cos(), 3.0 * a.sin(), (k as f32 * 0.37).sin());
+            let hit =
+                surface
+                    .bvh
+                    .traverse(origin, -origin.normalize(), 0.0, f32::INFINITY, &mut visits);
+            assert!(hit.is_some());
+        }
+        let mean = visits as f32 / rays as f32;
+        assert!(
+            mean < 80.0,
+            "{mean} nodes per ray over {} nodes",
+            surface.bvh.nodes.len()
+        );
     }
 
     #[test]

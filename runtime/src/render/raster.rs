@@ -252,8 +252,9 @@ fn clip_polygon(input: Polygon, near: f32) -> Polygon {
 struct ScreenTriangle {
     triangle: u32,
     /// Snapped vertex positions, oriented so the signed area is positive.
-    x: [i64; 3],
-    y: [i64; 3],
+    /// (i32 is enough: the guard band bounds them by 1.5 · MAX_SIDE · 256.)
+    x: [i32; 3],
+    y: [i32; 3],
     area: i64,
     inv_w: [f32; 3],
     bary: [Vec3; 3],
@@ -325,17 +326,15 @@ fn setup_triangles(
     if poly.len < 3 {
         return;
     }
-    let snapped: Vec<(i64, i64, f32)> = poly.vertices[..poly.len]
-        .iter()
-        .map(|v| {
-            let s = view.screen(v.clip);
-            (
-                (s.x * SUBPIXEL as f32).round() as i64,
-                (s.y * SUBPIXEL as f32).round() as i64,
-                1.0 / v.clip.z,
-            )
-        })
-        .collect();
+    let mut snapped = [(0i64, 0i64, 0.0f32); MAX_POLY];
+    for (out, v) in snapped.iter_mut().zip(&poly.vertices[..poly.len]) {
+        let s = view.screen(v.clip);
+        *out = (
+            (s.x * SUBPIXEL as f32).round() as i64,
+            (s.y * SUBPIXEL as f32).round() as i64,
+            1.0 / v.clip.z,
+        );
+    }
     // A fan: its inner edges are shared exactly, so the fill rule keeps them
     // crack-free too.
     for k in 1..poly.len - 1 {
@@ -349,12 +348,14 @@ fn setup_triangles(
             ids.swap(1, 2);
             area = -area;
         }
-        let x = ids.map(|i| snapped[i].0);
-        let y = ids.map(|i| snapped[i].1);
-        let px0 = first_pixel(x.iter().copied().min().unwrap_or(0)).max(0);
-        let px1 = last_pixel(x.iter().copied().max().unwrap_or(0)).min(view.width as i64 - 1);
-        let py0 = first_pixel(y.iter().copied().min().unwrap_or(0)).max(0);
-        let py1 = last_pixel(y.iter().copied().max().unwrap_or(0)).min(view.height as i64 - 1);
+        let x = ids.map(|i| snapped[i].0 as i32);
+        let y = ids.map(|i| snapped[i].1 as i32);
+        let lo = |c: [i32; 3]| i64::from(c[0].min(c[1]).min(c[2]));
+        let hi = |c: [i32; 3]| i64::from(c[0].max(c[1]).max(c[2]));
+        let px0 = first_pixel(lo(x)).max(0);
+        let px1 = last_pixel(hi(x)).min(view.width as i64 - 1);
+        let py0 = first_pixel(lo(y)).max(0);
+        let py1 = last_pixel(hi(y)).min(view.height as i64 - 1);
         if px0 > px1 || py0 > py1 {
             continue;
         }
@@ -519,8 +520,8 @@ pub fn rasterize(
 
 /// Scan-converts one row of a triangle into the row's depth and hit buffers.
 fn scan_row(t: &ScreenTriangle, row: usize, depth: &mut [f32], hits: &mut [Hit]) {
-    let [x0, x1, x2] = t.x;
-    let [y0, y1, y2] = t.y;
+    let [x0, x1, x2] = t.x.map(i64::from);
+    let [y0, y1, y2] = t.y.map(i64::from);
     let py = row as i64 * SUBPIXEL + SUBPIXEL / 2;
     let px = t.x0 as i64 * SUBPIXEL + SUBPIXEL / 2;
     // Edge k is opposite vertex k; its function is vertex k's weight.
