@@ -89,18 +89,26 @@ fn mesh_bvh_timings() {
     let (t0, c0) = (Instant::now(), cpu_seconds());
     let surface = MeshSurface::from_triangles(&positions, &uvs, None, &base.triangles).unwrap();
     let (t1, c1) = (Instant::now(), cpu_seconds());
-    let rays = 1_000_000u32;
+    // Camera rays (coherent, like a preview's): 1000 × 1000 through a
+    // 50° pinhole at distance 3; the sphere covers about a third of them.
+    let camera = CameraSpec {
+        eye: Vec3::new(2.2, -1.6, 1.1),
+        target: Vec3::ZERO,
+        up: Vec3::Z,
+        fov_y_degrees: 50.0,
+    };
+    let side = 1000u32;
+    let rays = side * side;
     let mut hits = 0u32;
-    for k in 0..rays {
-        let a = k as f32 * 0.618_034;
-        let b = k as f32 * 0.754_878;
-        let origin = Vec3::new(3.0 * a.cos(), 3.0 * a.sin(), 2.0 * (b.fract() - 0.5));
-        let target = Vec3::new(b.sin(), b.cos(), a.fract() - 0.5) * 0.9;
-        if surface
-            .intersect(origin, (target - origin).normalize(), 0.0, f32::INFINITY)
-            .is_some()
-        {
-            hits += 1;
+    for y in 0..side {
+        for x in 0..side {
+            let dir = pixel_ray(&camera, (side, side), x, y);
+            if surface
+                .intersect(camera.eye, dir, 0.0, f32::INFINITY)
+                .is_some()
+            {
+                hits += 1;
+            }
         }
     }
     let (t2, c2) = (Instant::now(), cpu_seconds());

@@ -248,7 +248,7 @@ fn clip_polygon(input: Polygon, near: f32) -> Polygon {
 }
 
 /// A triangle ready for scan conversion.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct ScreenTriangle {
     triangle: u32,
     /// Snapped vertex positions, oriented so the signed area is positive.
@@ -257,12 +257,41 @@ struct ScreenTriangle {
     y: [i32; 3],
     area: i64,
     inv_w: [f32; 3],
-    bary: [Vec3; 3],
+    corners: Corners,
     /// Inclusive pixel bounds, clamped to the image.
     x0: u32,
     x1: u32,
     y0: u32,
     y1: u32,
+}
+
+/// Where a screen triangle's corners lie in the original triangle.
+#[derive(Clone, Debug)]
+enum Corners {
+    /// The original corners, the last two swapped to orient it clockwise.
+    Original { swapped: bool },
+    /// A piece of a clipped triangle: barycentric coordinates of each
+    /// corner (boxed: clipping is rare, and the common case stays small).
+    Clipped(Box<[Vec3; 3]>),
+}
+
+impl Corners {
+    /// Barycentric coordinates in the original triangle of the point with
+    /// weights `w` on this triangle's corners.
+    fn original(&self, w: [f32; 3]) -> [f32; 3] {
+        match self {
+            Corners::Original { swapped: false } => w,
+            Corners::Original { swapped: true } => [w[0], w[2], w[1]],
+            Corners::Clipped(b) => (b[0] * w[0] + b[1] * w[1] + b[2] * w[2]).to_array(),
+        }
+    }
+}
+
+/// Rounds to the nearest 1/256 pixel. (`f32::round` is a libm call on
+/// baseline x86-64; this is two instructions.)
+fn snap(x: f32) -> i64 {
+    let s = x * SUBPIXEL as f32;
+    (s + 0.5f32.copysign(s)) as i64
 }
 
 /// Twice the signed area of (a, b, p); positive when the three turn
@@ -322,18 +351,23 @@ fn setup_triangles(
             bary: identity[k],
         });
     }
-    let poly = clip_polygon(poly, view.near);
+    let clipped = (0..PLANES).any(|plane| {
+        clips
+            .iter()
+            .any(|c| plane_distance(plane, *c, view.near) < 0.0)
+    });
+    let poly = if clipped {
+        clip_polygon(poly, view.near)
+    } else {
+        poly
+    };
     if poly.len < 3 {
         return;
     }
     let mut snapped = [(0i64, 0i64, 0.0f32); MAX_POLY];
     for (out, v) in snapped.iter_mut().zip(&poly.vertices[..poly.len]) {
         let s = view.screen(v.clip);
-        *out = (
-            (s.x * SUBPIXEL as f32).round() as i64,
-            (s.y * SUBPIXEL as f32).round() as i64,
-            1.0 / v.clip.z,
-        );
+        *out = (snap(s.x), snap(s.y), 1.0 / v.clip.z);
     }
     // A fan: its inner edges are shared exactly, so the fill rule keeps them
     // crack-free too.
@@ -365,7 +399,13 @@ fn setup_triangles(
             y,
             area,
             inv_w: ids.map(|i| snapped[i].2),
-            bary: ids.map(|i| poly.vertices[i].bary),
+            corners: if clipped {
+                Corners::Clipped(Box::new(ids.map(|i| poly.vertices[i].bary)))
+            } else {
+                Corners::Original {
+                    swapped: ids[1] == 2,
+                }
+            },
             x0: px0 as u32,
             x1: px1 as u32,
             y0: py0 as u32,
@@ -453,7 +493,10 @@ pub fn rasterize(
     }
 
     const SETUP_CHUNK: usize = 4096;
-    let screen: Vec<ScreenTriangle> = mesh
+    // Kept in chunks (no copy into one vector); bins address them by
+    // (chunk, index), in triangle order so equal depths resolve the same
+    // way every time.
+    let screen: Vec<Vec<ScreenTriangle>> = mesh
         .triangles
         .par_chunks(SETUP_CHUNK)
         .enumerate()
@@ -465,17 +508,16 @@ pub fn rasterize(
             }
             out
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .flatten()
         .collect();
 
     let (width, height) = (size.0 as usize, size.1 as usize);
     let bands = height.div_ceil(BAND_ROWS);
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
-    for (k, t) in screen.iter().enumerate() {
-        for bin in &mut bins[t.y0 as usize / BAND_ROWS..=t.y1 as usize / BAND_ROWS] {
-            bin.push(k as u32);
+    let mut bins: Vec<Vec<(u32, u32)>> = vec![Vec::new(); bands];
+    for (c, chunk) in screen.iter().enumerate() {
+        for (k, t) in chunk.iter().enumerate() {
+            for bin in &mut bins[t.y0 as usize / BAND_ROWS..=t.y1 as usize / BAND_ROWS] {
+                bin.push((c as u32, k as u32));
+            }
         }
     }
 
@@ -495,8 +537,8 @@ pub fn rasterize(
         .for_each(|(band, ((depth, hits), bin))| {
             let first_row = band * BAND_ROWS;
             let rows = depth.len() / width;
-            for &k in bin {
-                let t = &screen[k as usize];
+            for &(c, k) in bin {
+                let t = &screen[c as usize][k as usize];
                 let y0 = (t.y0 as usize).max(first_row);
                 let y1 = (t.y1 as usize).min(first_row + rows - 1);
                 for row in y0..=y1 {
@@ -543,10 +585,9 @@ fn scan_row(t: &ScreenTriangle, row: usize, depth: &mut [f32], hits: &mut [Hit])
                     l[1] * t.inv_w[1] * z,
                     l[2] * t.inv_w[2] * z,
                 ];
-                let b = t.bary[0] * w[0] + t.bary[1] * w[1] + t.bary[2] * w[2];
                 hits[column] = Hit {
                     triangle: t.triangle,
-                    bary: b.to_array(),
+                    bary: t.corners.original(w),
                 };
             }
         }
