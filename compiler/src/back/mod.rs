@@ -1,4 +1,4 @@
-//! Back ends: each lowers the flat IR of [`crate::ir`] to a target representation.
+//! Back ends: lowering the flat IR to target code.
 
 pub mod clif;
 pub mod wgsl;
