@@ -102,6 +102,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Bake normal, height and albedo maps (CPU JIT, or --gpu).
+    Bake(crate::cmd_bake::BakeArgs),
 }
 
 /// A user-facing failure: the message is printed as is, exit status 1.
@@ -139,6 +141,7 @@ pub fn run() -> i32 {
             backend,
             json,
         } => eval(&file, &at, &param, backend, json),
+        Command::Bake(args) => crate::cmd_bake::run(&args).map_err(Failure),
     };
     match result {
         Ok(()) => 0,
