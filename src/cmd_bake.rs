@@ -47,7 +47,12 @@ pub struct BakeArgs {
     #[arg(long, value_name = "A.png")]
     pub albedo_map: Option<PathBuf>,
     /// Map size: `N` (square) or `WxH`; each side at most 16384.
-    #[arg(long, default_value = "1024", value_name = "N|WxH")]
+    #[arg(
+        long,
+        default_value = "1024",
+        value_name = "N|WxH",
+        allow_hyphen_values = true
+    )]
     pub size: String,
     /// Which way green points in the normal map.
     #[arg(long, value_enum, default_value = "opengl")]
@@ -165,10 +170,7 @@ fn outputs(args: &BakeArgs) -> Result<Vec<(Output, &Path)>, String> {
     }
     for (k, (_, a)) in outputs.iter().enumerate() {
         if outputs[..k].iter().any(|(_, b)| a == b) {
-            return Err(format!(
-                "error: {} is given for two maps",
-                a.display()
-            ));
+            return Err(format!("error: {} is given for two maps", a.display()));
         }
         let folder = match a.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,

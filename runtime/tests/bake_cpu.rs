@@ -9,8 +9,8 @@ use bake_support::{assert_normals_within_one, bake, closed_form_normal, module};
 use wrinkle_compiler::ir::{ConstValue, ParamValues};
 use wrinkle_runtime::jit::JitShader;
 use wrinkle_runtime::render::bake::{
-    BakeError, BakeOptions, Convention, MAX_PIXELS, MAX_SIDE, bake_cpu, check_size,
-    encode_normal, pixel_u, pixel_v,
+    BakeError, BakeOptions, Convention, MAX_PIXELS, MAX_SIDE, bake_cpu, check_size, encode_normal,
+    pixel_u, pixel_v,
 };
 
 const TWO_PI: f64 = 6.283_185_307_179_586;
@@ -34,7 +34,10 @@ fn bilinear_bakes_to_its_closed_form() {
         for i in 0..61 {
             let want = 0.1 * pixel_u(i, 61) * pixel_v(j, 47);
             let got = maps.heights[(j * 61 + i) as usize];
-            assert!((got - want).abs() <= 1e-7, "height ({i}, {j}): {got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-7,
+                "height ({i}, {j}): {got} vs {want}"
+            );
         }
     }
 }
@@ -71,7 +74,12 @@ fn paraboloid_with_a_scale_bakes_to_its_closed_form() {
             },
         );
         let exact = assert_normals_within_one(&maps, |u, v| {
-            closed_form_normal(0.6 * (u - 0.5), 0.6 * (v - 0.5), f64::from(scale), convention)
+            closed_form_normal(
+                0.6 * (u - 0.5),
+                0.6 * (v - 0.5),
+                f64::from(scale),
+                convention,
+            )
         });
         assert!(exact * 100 >= maps.normals.len() * 98, "{exact} exact");
     }
@@ -97,9 +105,18 @@ fn flat_shaders_bake_to_the_flat_normal_everywhere() {
             );
         }
     }
-    assert_eq!(encode_normal(0.0, 0.0, 1.0, Convention::OpenGl), [128, 128, 255]);
-    assert_eq!(encode_normal(f32::NAN, 0.0, 1.0, Convention::OpenGl), [128, 128, 255]);
-    assert_eq!(encode_normal(f32::INFINITY, 0.0, 1.0, Convention::DirectX), [128, 128, 255]);
+    assert_eq!(
+        encode_normal(0.0, 0.0, 1.0, Convention::OpenGl),
+        [128, 128, 255]
+    );
+    assert_eq!(
+        encode_normal(f32::NAN, 0.0, 1.0, Convention::OpenGl),
+        [128, 128, 255]
+    );
+    assert_eq!(
+        encode_normal(f32::INFINITY, 0.0, 1.0, Convention::DirectX),
+        [128, 128, 255]
+    );
 }
 
 #[test]
@@ -142,7 +159,10 @@ fn directx_flips_exactly_the_green_channel() {
 #[test]
 fn pixel_centres_and_v_points_up_the_image() {
     let (w, h) = (4u32, 4u32);
-    let maps = bake("fn height(u: float, v: float) -> float { return 0.01 * v; }", &opts(w, h));
+    let maps = bake(
+        "fn height(u: float, v: float) -> float { return 0.01 * v; }",
+        &opts(w, h),
+    );
     for j in 0..h {
         for i in 0..w {
             let want = 0.01 * (1.0 - (j as f32 + 0.5) / h as f32);
@@ -159,7 +179,10 @@ fn pixel_centres_and_v_points_up_the_image() {
     assert_eq!(expected, [128, 126, 255]);
     assert!(maps.normals.iter().all(|&n| n == expected));
     // u runs along the row at the pixel centres.
-    let along_u = bake("fn height(u: float, v: float) -> float { return u; }", &opts(w, 2));
+    let along_u = bake(
+        "fn height(u: float, v: float) -> float { return u; }",
+        &opts(w, 2),
+    );
     assert_eq!(&along_u.heights[..4], &[0.125, 0.375, 0.625, 0.875]);
     assert_eq!(&along_u.heights[4..], &[0.125, 0.375, 0.625, 0.875]);
     assert_eq!(pixel_u(0, 4), 0.125);
@@ -205,11 +228,13 @@ fn albedo_bakes_the_shader_values_without_a_curve() {
         for i in 0..40 {
             let u = f64::from(pixel_u(i, 40));
             let v = f64::from(pixel_v(j, 30));
-            let want = [u, v * 2.0 - 0.5, 0.5]
-                .map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            let want = [u, v * 2.0 - 0.5, 0.5].map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
             let got = albedo[(j * 40 + i) as usize];
             for c in 0..3 {
-                assert!(got[c].abs_diff(want[c]) <= 1, "({i}, {j}): {got:?} vs {want:?}");
+                assert!(
+                    got[c].abs_diff(want[c]) <= 1,
+                    "({i}, {j}): {got:?} vs {want:?}"
+                );
             }
         }
     }
@@ -250,7 +275,11 @@ fn params_reach_the_bake_and_wrong_params_are_refused() {
     };
     let maps = bake_cpu(&shader, &tilted, &opts(8, 8)).unwrap();
     let want = closed_form_normal(0.5, 0.0, 1.0, Convention::OpenGl);
-    assert!(maps.normals.iter().all(|&n| n == want), "{:?}", maps.normals[0]);
+    assert!(
+        maps.normals.iter().all(|&n| n == want),
+        "{:?}",
+        maps.normals[0]
+    );
     let wrong = ParamValues { values: vec![] };
     assert!(matches!(
         bake_cpu(&shader, &wrong, &opts(8, 8)),
@@ -269,7 +298,10 @@ fn odd_shapes_cover_every_pixel() {
         for (k, &got) in maps.heights.iter().enumerate() {
             let (i, j) = (k as u32 % w, k as u32 / w);
             let want = pixel_u(i, w) + 10.0 * pixel_v(j, h);
-            assert!((got - want).abs() <= 1e-5, "{w}×{h} pixel ({i}, {j}): {got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-5,
+                "{w}×{h} pixel ({i}, {j}): {got} vs {want}"
+            );
         }
         let want = closed_form_normal(1.0, 10.0, 1.0, Convention::OpenGl);
         assert!(maps.normals.iter().all(|&n| n == want));
@@ -281,7 +313,10 @@ fn absurd_sizes_and_scales_are_refused_before_allocating() {
     assert!(check_size(1, 1).is_ok());
     assert!(check_size(MAX_SIDE, MAX_SIDE).is_ok());
     for (w, h) in [(0, 10), (10, 0), (MAX_SIDE + 1, 1), (1, u32::MAX)] {
-        assert!(matches!(check_size(w, h), Err(BakeError::Size(_))), "{w}×{h}");
+        assert!(
+            matches!(check_size(w, h), Err(BakeError::Size(_))),
+            "{w}×{h}"
+        );
     }
     assert_eq!(u64::from(MAX_SIDE) * u64::from(MAX_SIDE), MAX_PIXELS);
     let m = module("fn height(u: float, v: float) -> float { return u; }");

@@ -501,7 +501,13 @@ pub fn bake_gpu_on(
     }
     let [wx, wy, _] = wgsl::BAKE_WORKGROUP_SIZE;
     let workgroups = [opts.width.div_ceil(wx), opts.height.div_ceil(wy), 1];
-    let outputs = gpu.run(&shader, &entry_points, bindings.group, &resources, workgroups)?;
+    let outputs = gpu.run(
+        &shader,
+        &entry_points,
+        bindings.group,
+        &resources,
+        workgroups,
+    )?;
     let words = |bytes: &[u8]| -> Vec<u32> {
         bytes
             .chunks_exact(4)
@@ -631,7 +637,12 @@ pub fn write_height_png16<W: Write>(
             .add_text_chunk("Comment".into(), format!("height range: {min}..{max}"))
             .map_err(encode_error)?;
     }
-    write_png(encoder, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes)?;
+    write_png(
+        encoder,
+        png::ColorType::Grayscale,
+        png::BitDepth::Sixteen,
+        &bytes,
+    )?;
     Ok(range)
 }
 

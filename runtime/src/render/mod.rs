@@ -1,4 +1,4 @@
 //! The software renderer: preview, bake and displacement, driven by the JIT.
-pub mod surface;
 pub mod bake;
 pub mod gpu;
+pub mod surface;

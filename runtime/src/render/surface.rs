@@ -31,7 +31,13 @@ pub struct Mesh {
 
 pub trait Surface: Send + Sync {
     /// The nearest hit with `t` in `(t_min, t_max)` along `origin + t·dir`.
-    fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<(f32, SurfaceSample)>;
+    fn intersect(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, SurfaceSample)>;
 
     /// A triangle mesh with about `resolution` vertices along each parameter
     /// direction (meshes may return themselves, subdivided as they see fit).
