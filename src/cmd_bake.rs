@@ -250,7 +250,7 @@ fn info(args: &BakeArgs, progress: &Progress, line: &str) {
 }
 
 pub fn run(args: &BakeArgs) -> Result<(), String> {
-    let (width, height) = parse_size(&args.size)?;
+    let (width, height) = parse_size(&args.size).map_err(|e| format!("error: {e}"))?;
     if !(args.scale.is_finite() && args.scale > 0.0) {
         return Err(format!(
             "error: `--scale {}`: the plane's side must be a finite number > 0",

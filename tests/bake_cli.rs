@@ -289,3 +289,69 @@ fn convention_flips_green_end_to_end() {
     assert_ne!(std::fs::read(&gl).unwrap(), std::fs::read(&dx).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn gpu_bakes_the_same_map_or_says_there_is_no_adapter() {
+    let dir = scratch("gpu");
+    let file = shader(&dir, TILT);
+    let gpu_map = dir.join("gpu.png");
+    let cpu_map = dir.join("cpu.png");
+    let o = wrinkle(&[
+        "bake",
+        &file,
+        "--normal-map",
+        cpu_map.to_str().unwrap(),
+        "--size",
+        "24x16",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = wrinkle(&[
+        "bake",
+        &file,
+        "--normal-map",
+        gpu_map.to_str().unwrap(),
+        "--size",
+        "24x16",
+        "--gpu",
+    ]);
+    if !o.status.success() && stderr(&o).contains("no GPU adapter") {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI=true requires an adapter"
+        );
+        eprintln!("no Vulkan adapter: the --gpu comparison is skipped");
+    } else {
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains("baking on "), "{}", stderr(&o));
+        assert_eq!(png_header(&gpu_map), (24, 16, 2, 8));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn gpu_without_an_adapter_is_a_clear_error() {
+    let dir = scratch("no-gpu");
+    let file = shader(&dir, TILT);
+    let n = dir.join("n.png");
+    // No Vulkan driver manifest: the loader finds no adapter at all.
+    let o = Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args([
+            "bake",
+            &file,
+            "--normal-map",
+            n.to_str().unwrap(),
+            "--size",
+            "8",
+            "--gpu",
+        ])
+        .env("VK_ICD_FILENAMES", dir.join("none.json"))
+        .env("VK_DRIVER_FILES", dir.join("none.json"))
+        .output()
+        .expect("the binary runs");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no GPU adapter"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("without --gpu"), "{}", stderr(&o));
+    assert_eq!(entries(&dir), ["shader.bump"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

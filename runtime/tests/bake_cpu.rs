@@ -13,7 +13,7 @@ use wrinkle_runtime::render::bake::{
     pixel_u, pixel_v,
 };
 
-const TWO_PI: f64 = 6.283_185_307_179_586;
+const TWO_PI: f64 = std::f64::consts::TAU;
 
 fn opts(width: u32, height: u32) -> BakeOptions {
     BakeOptions::new(width, height)
