@@ -1,4 +1,3 @@
 //! Wrinkle runtime: the Cranelift JIT host and the software renderer.
-
 pub mod jit;
 pub mod render;
