@@ -42,8 +42,8 @@ pub struct BakeArgs {
     /// F as 32-bit float.
     #[arg(long, value_name = "H.png|H.exr")]
     pub height_map: Option<PathBuf>,
-    /// Write the albedo map here (PNG, 8-bit RGB, the shader's values
-    /// stored as they are: no sRGB curve is applied).
+    /// Write the albedo map here (PNG, 8-bit sRGB: the shader's albedo is
+    /// sRGB-encoded and is stored as it is).
     #[arg(long, value_name = "A.png")]
     pub albedo_map: Option<PathBuf>,
     /// Map size: `N` (square) or `WxH`; each side at most 16384.
@@ -320,7 +320,7 @@ fn write_outputs(
             Output::HeightPng => bake::write_height_png16(out, w, h, &maps.heights).map(|_| ()),
             Output::HeightExr => bake::write_height_exr(out, w, h, &maps.heights),
             Output::Albedo => match &maps.albedo {
-                Some(albedo) => bake::write_rgb_png(out, w, h, albedo),
+                Some(albedo) => bake::write_albedo_png(out, w, h, albedo),
                 None => Err(bake::BakeError::MissingAlbedo),
             },
         })

@@ -11,8 +11,8 @@ use std::path::Path;
 
 use bake_support::bake;
 use wrinkle_runtime::render::bake::{
-    BakeError, BakeOptions, height_level, write_atomically, write_height_exr, write_height_png16,
-    write_rgb_png,
+    BakeError, BakeOptions, height_level, write_albedo_png, write_atomically, write_height_exr,
+    write_height_png16, write_rgb_png,
 };
 
 struct Decoded {
@@ -22,6 +22,7 @@ struct Decoded {
     height: u32,
     bytes: Vec<u8>,
     texts: Vec<(String, String)>,
+    srgb: bool,
 }
 
 fn decode_png(data: &[u8]) -> Decoded {
@@ -43,6 +44,7 @@ fn decode_png(data: &[u8]) -> Decoded {
             .iter()
             .map(|t| (t.keyword.clone(), t.text.clone()))
             .collect(),
+        srgb: info.srgb.is_some(),
     }
 }
 
@@ -77,6 +79,13 @@ fn rgb_png_round_trips() {
         (png::ColorType::Rgb, png::BitDepth::Eight)
     );
     assert_eq!(d.bytes, pixels.as_flattened());
+    assert!(!d.srgb, "a normal map is data, not colour");
+    // The albedo map is the same bytes, marked sRGB.
+    let mut albedo = Vec::new();
+    write_albedo_png(&mut albedo, w, h, &pixels).unwrap();
+    let a = decode_png(&albedo);
+    assert!(a.srgb, "albedo carries an sRGB chunk");
+    assert_eq!(a.bytes, pixels.as_flattened());
     // A length that does not fit the size is refused.
     assert!(matches!(
         write_rgb_png(&mut Vec::new(), w, h + 1, &pixels),

@@ -14,12 +14,10 @@
 //!   half-way 127.5 rounding up). A flat map is (128, 128, 255). A
 //!   non-finite gradient (a NaN or infinite `F_u`/`F_v`) bakes as flat.
 //! - Albedo: the shader's `albedo(u, v)` values stored as they are,
-//!   `round(clamp(c, 0, 1) · 255)` per channel, with no transfer function.
-//!   SPEC §3 gives albedo as a colour in [0, 1]³ and says nothing of a
-//!   transfer curve, so the map holds exactly the shader's numbers: load it
-//!   as sRGB if the shader's colours were picked as display colours (the
-//!   usual case), or as linear data if they are linear reflectances. The
-//!   PNG carries no gAMA/sRGB chunk. NaN bakes as 0.
+//!   `round(clamp(c, 0, 1) · 255)` per channel, with no transfer function
+//!   applied. The language defines albedo as sRGB-encoded (docs/language.md
+//!   §10), so the map is an ordinary sRGB texture, and [`write_albedo_png`]
+//!   marks it so with an `sRGB` chunk. NaN bakes as 0.
 //! - Height: [`write_height_png16`] stores `F` normalised to the baked
 //!   range, `round((F − min)/(max − min) · 65535)` (0 everywhere when the
 //!   field is flat; non-finite values clamp to 0 or 65535), and records the
@@ -568,7 +566,7 @@ fn write_png<W: Write>(
     writer.finish().map_err(encode_error)
 }
 
-/// Writes 8-bit RGB pixels (a normal or albedo map) as a PNG.
+/// Writes 8-bit RGB pixels (a normal map: plain data, no colour chunk) as a PNG.
 pub fn write_rgb_png<W: Write>(
     out: W,
     width: u32,
@@ -576,7 +574,27 @@ pub fn write_rgb_png<W: Write>(
     pixels: &[[u8; 3]],
 ) -> Result<(), BakeError> {
     check_length(width, height, pixels.len())?;
+    write_rgb8(png_encoder(out, width, height), pixels)
+}
+
+/// Writes an albedo map: 8-bit RGB marked sRGB (the language's albedo is
+/// sRGB-encoded).
+pub fn write_albedo_png<W: Write>(
+    out: W,
+    width: u32,
+    height: u32,
+    pixels: &[[u8; 3]],
+) -> Result<(), BakeError> {
+    check_length(width, height, pixels.len())?;
     let mut encoder = png_encoder(out, width, height);
+    encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    write_rgb8(encoder, pixels)
+}
+
+fn write_rgb8<W: Write>(
+    mut encoder: png::Encoder<'static, W>,
+    pixels: &[[u8; 3]],
+) -> Result<(), BakeError> {
     encoder
         .add_text_chunk("Software".into(), "wrinkle".into())
         .map_err(encode_error)?;
