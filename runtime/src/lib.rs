@@ -1,2 +1,4 @@
 //! Wrinkle runtime: the Cranelift JIT host and the software renderer.
+
+pub mod jit;
 pub mod render;

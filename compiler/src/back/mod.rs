@@ -1,3 +1,4 @@
 //! Back ends: lowering the flat IR to target code.
 
+pub mod clif;
 pub mod wgsl;
