@@ -102,6 +102,10 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render a preview image of the shader on a shape.
+    Preview(crate::cmd_preview::PreviewArgs),
+    /// Re-render a preview on every save of the file.
+    Watch(crate::cmd_preview::WatchArgs),
 }
 
 /// A user-facing failure: the message is printed as is, exit status 1.
@@ -139,6 +143,8 @@ pub fn run() -> i32 {
             backend,
             json,
         } => eval(&file, &at, &param, backend, json),
+        Command::Preview(args) => crate::cmd_preview::run(&args).map_err(Failure),
+        Command::Watch(args) => crate::cmd_preview::watch(&args).map_err(Failure),
     };
     match result {
         Ok(()) => 0,

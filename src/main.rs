@@ -4,6 +4,7 @@
 //! arguments, unwritable outputs), 2 for command-line syntax errors (clap).
 
 mod cli;
+mod cmd_preview;
 
 fn main() {
     let code = cli::run();
