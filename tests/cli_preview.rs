@@ -1,0 +1,123 @@
+//! End-to-end tests of `wrinkle preview`: PNG on standard output, atomic
+//! file output, refused sizes and unavailable modes, param checks.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn wrinkle(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    if let Some(text) = stdin {
+        let _ = child.stdin.take().unwrap().write_all(text.as_bytes());
+    } else {
+        drop(child.stdin.take());
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const RIPPLE: &str = "param freq: float = 30.0 in 1.0..100.0;
+fn height(u: float, v: float) -> float { return 0.01 * sin(u * freq); }\n";
+
+const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
+
+/// Width and height from a PNG's IHDR.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    (w, h)
+}
+
+#[test]
+fn preview_writes_a_png_to_standard_output() {
+    let o = wrinkle(
+        &["preview", "-", "-o", "-", "--size", "40x24", "--spp", "1", "--quiet"],
+        Some(RIPPLE),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.starts_with(PNG_MAGIC));
+    assert_eq!(png_size(&o.stdout), (40, 24));
+}
+
+#[test]
+fn compare_is_three_panels_wide() {
+    let o = wrinkle(
+        &["preview", "-", "-o", "-", "--size", "30", "--spp", "1", "--compare", "--shape", "plane"],
+        Some(RIPPLE),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&o.stdout), (90, 30));
+}
+
+#[test]
+fn preview_writes_files_atomically_beside_the_target() {
+    let dir = std::env::temp_dir().join(format!("wrinkle-cli-preview-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("ripple.png");
+    let out_s = out.to_str().unwrap();
+    for shape in ["sphere", "plane", "cylinder", "torus"] {
+        for mode in ["bump", "flat", "normals", "height"] {
+            let o = wrinkle(
+                &["preview", "-", "-o", out_s, "--size", "24", "--spp", "2", "--shape", shape, "--mode", mode],
+                Some(RIPPLE),
+            );
+            assert!(o.status.success(), "{shape} {mode}: {}", stderr(&o));
+            let bytes = std::fs::read(&out).unwrap();
+            assert!(bytes.starts_with(PNG_MAGIC));
+        }
+    }
+    // Only the image is left: no temporary files.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["ripple.png"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn absurd_sizes_are_refused_before_any_work() {
+    for size in ["20000x10", "16384x16385", "0x5", "16384x16384x"] {
+        let o = wrinkle(&["preview", "-", "-o", "-", "--size", size], Some(RIPPLE));
+        assert_eq!(o.status.code(), Some(1), "{size}");
+        assert!(stderr(&o).contains("--size") || stderr(&o).contains("image size"), "{size}: {}", stderr(&o));
+        assert!(o.stdout.is_empty());
+    }
+    let o = wrinkle(&["preview", "-", "-o", "-", "--size", "16384x16384", "--compare"], Some(RIPPLE));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("too large"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_params_and_unavailable_modes_are_clear_errors() {
+    let o = wrinkle(&["preview", "-", "-o", "-", "--param", "freq=500"], Some(RIPPLE));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("freq"), "{}", stderr(&o));
+    let o = wrinkle(&["preview", "-", "-o", "-", "--mode", "displace"], Some(RIPPLE));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("not yet available"), "{}", stderr(&o));
+    let o = wrinkle(&["preview", "-", "--size", "8"], Some(RIPPLE));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("-o"), "{}", stderr(&o));
+}
+
+#[test]
+fn diagnostics_fail_the_preview() {
+    let o = wrinkle(
+        &["preview", "-", "-o", "-"],
+        Some("fn height(u: float, v: float) -> float { return u +; }\n"),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("<stdin>"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+}
