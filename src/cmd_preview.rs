@@ -66,6 +66,10 @@ pub struct PreviewArgs {
     /// Samples per pixel (stratified supersampling).
     #[arg(long, default_value_t = 4)]
     pub spp: u32,
+    /// Shader evaluations per pixel, 1 to --spp (default: one per sample).
+    /// Lower is faster for heavy shaders; edges keep every sample.
+    #[arg(long = "shading-rate", value_name = "N")]
+    pub shading_rate: Option<u32>,
     /// A labelled flat | bump | displace strip.
     #[arg(long)]
     pub compare: bool,
@@ -188,6 +192,7 @@ pub fn options(args: &PreviewArgs) -> Result<PreviewOptions, String> {
         width,
         height,
         spp: args.spp,
+        shading_rate: args.shading_rate,
         view: ViewOptions {
             azimuth_deg: args.azimuth,
             elevation_deg: args.elevation,

@@ -41,7 +41,9 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
 #[test]
 fn preview_writes_a_png_to_standard_output() {
     let o = wrinkle(
-        &["preview", "-", "-o", "-", "--size", "40x24", "--spp", "1", "--quiet"],
+        &[
+            "preview", "-", "-o", "-", "--size", "40x24", "--spp", "1", "--quiet",
+        ],
         Some(RIPPLE),
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -52,7 +54,19 @@ fn preview_writes_a_png_to_standard_output() {
 #[test]
 fn compare_is_three_panels_wide() {
     let o = wrinkle(
-        &["preview", "-", "-o", "-", "--size", "30", "--spp", "1", "--compare", "--shape", "plane"],
+        &[
+            "preview",
+            "-",
+            "-o",
+            "-",
+            "--size",
+            "30",
+            "--spp",
+            "1",
+            "--compare",
+            "--shape",
+            "plane",
+        ],
         Some(RIPPLE),
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -68,7 +82,10 @@ fn preview_writes_files_atomically_beside_the_target() {
     for shape in ["sphere", "plane", "cylinder", "torus"] {
         for mode in ["bump", "flat", "normals", "height"] {
             let o = wrinkle(
-                &["preview", "-", "-o", out_s, "--size", "24", "--spp", "2", "--shape", shape, "--mode", mode],
+                &[
+                    "preview", "-", "-o", out_s, "--size", "24", "--spp", "2", "--shape", shape,
+                    "--mode", mode,
+                ],
                 Some(RIPPLE),
             );
             assert!(o.status.success(), "{shape} {mode}: {}", stderr(&o));
@@ -90,20 +107,41 @@ fn absurd_sizes_are_refused_before_any_work() {
     for size in ["20000x10", "16384x16385", "0x5", "16384x16384x"] {
         let o = wrinkle(&["preview", "-", "-o", "-", "--size", size], Some(RIPPLE));
         assert_eq!(o.status.code(), Some(1), "{size}");
-        assert!(stderr(&o).contains("--size") || stderr(&o).contains("image size"), "{size}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("--size") || stderr(&o).contains("image size"),
+            "{size}: {}",
+            stderr(&o)
+        );
         assert!(o.stdout.is_empty());
     }
-    let o = wrinkle(&["preview", "-", "-o", "-", "--size", "16384x16384", "--compare"], Some(RIPPLE));
+    let o = wrinkle(
+        &[
+            "preview",
+            "-",
+            "-o",
+            "-",
+            "--size",
+            "16384x16384",
+            "--compare",
+        ],
+        Some(RIPPLE),
+    );
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("too large"), "{}", stderr(&o));
 }
 
 #[test]
 fn bad_params_and_unavailable_modes_are_clear_errors() {
-    let o = wrinkle(&["preview", "-", "-o", "-", "--param", "freq=500"], Some(RIPPLE));
+    let o = wrinkle(
+        &["preview", "-", "-o", "-", "--param", "freq=500"],
+        Some(RIPPLE),
+    );
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("freq"), "{}", stderr(&o));
-    let o = wrinkle(&["preview", "-", "-o", "-", "--mode", "displace"], Some(RIPPLE));
+    let o = wrinkle(
+        &["preview", "-", "-o", "-", "--mode", "displace"],
+        Some(RIPPLE),
+    );
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("not yet available"), "{}", stderr(&o));
     let o = wrinkle(&["preview", "-", "--size", "8"], Some(RIPPLE));

@@ -42,8 +42,18 @@ fn frames_are_right_handed_and_tangents_are_derivatives() {
             let h = 1e-3;
             let fd_u = (shape.sample(s + h, t).p - shape.sample(s - h, t).p) / (2.0 * h * 3.0);
             let fd_v = (shape.sample(s, t + h).p - shape.sample(s, t - h).p) / (2.0 * h * 2.0);
-            assert!((fd_u - a.dpdu).length() < 2e-3 * a.dpdu.length().max(1.0), "{:?} dpdu {} fd {fd_u}", shape.kind(), a.dpdu);
-            assert!((fd_v - a.dpdv).length() < 2e-3 * a.dpdv.length().max(1.0), "{:?} dpdv {} fd {fd_v}", shape.kind(), a.dpdv);
+            assert!(
+                (fd_u - a.dpdu).length() < 2e-3 * a.dpdu.length().max(1.0),
+                "{:?} dpdu {} fd {fd_u}",
+                shape.kind(),
+                a.dpdu
+            );
+            assert!(
+                (fd_v - a.dpdv).length() < 2e-3 * a.dpdv.length().max(1.0),
+                "{:?} dpdv {} fd {fd_v}",
+                shape.kind(),
+                a.dpdv
+            );
             assert!((a.uv - Vec2::new(3.0 * s, 2.0 * t)).length() < 1e-5);
         }
     }
@@ -54,12 +64,26 @@ fn rays_along_the_normal_hit_the_sampled_point() {
     for shape in shapes() {
         for (s, t) in params() {
             let a = shape.sample(s, t);
-            let origin = a.p + 5.0 * a.n;
+            // Just outside: from further away a torus's inner points hide
+            // behind the far side of the ring.
+            let origin = a.p + 0.1 * a.n;
             let hit = shape.intersect(origin, -a.n, 1e-4, f32::INFINITY);
             let (dist, b) = hit.unwrap_or_else(|| panic!("{:?} missed at {s},{t}", shape.kind()));
-            assert!((dist - 5.0).abs() < 1e-3, "{:?} t {dist}", shape.kind());
-            assert!((b.p - a.p).length() < 1e-4, "{:?} {} vs {}", shape.kind(), b.p, a.p);
-            assert!((b.uv - a.uv).length() < 1e-3, "{:?} uv {} vs {}", shape.kind(), b.uv, a.uv);
+            assert!((dist - 0.1).abs() < 1e-4, "{:?} t {dist}", shape.kind());
+            assert!(
+                (b.p - a.p).length() < 1e-4,
+                "{:?} {} vs {}",
+                shape.kind(),
+                b.p,
+                a.p
+            );
+            assert!(
+                (b.uv - a.uv).length() < 1e-3,
+                "{:?} uv {} vs {}",
+                shape.kind(),
+                b.uv,
+                a.uv
+            );
             assert!((b.n - a.n).length() < 1e-3);
             assert!((b.dpdu - a.dpdu).length() < 1e-3 * a.dpdu.length().max(1.0));
             assert!((b.dpdv - a.dpdv).length() < 1e-3 * a.dpdv.length().max(1.0));
@@ -73,7 +97,11 @@ fn misses_and_ranges() {
         let (lo, hi) = shape.bounds();
         let above = Vec3::new(0.0, hi.y + 10.0, 0.0);
         // Pointing away from everything.
-        assert!(shape.intersect(above, Vec3::Y, 0.0, f32::INFINITY).is_none());
+        assert!(
+            shape
+                .intersect(above, Vec3::Y, 0.0, f32::INFINITY)
+                .is_none()
+        );
         // A t_max short of the surface.
         let from_side = Vec3::new(hi.x + 10.0, 0.5 * (lo.y + hi.y) + 0.01, 0.013);
         let dir = Vec3::NEG_X;
@@ -91,7 +119,11 @@ fn misses_and_ranges() {
 fn torus_hits_through_the_hole_and_grazing() {
     let torus = ShapeKind::Torus.build(None);
     // Straight down through the hole: a miss.
-    assert!(torus.intersect(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.0, f32::INFINITY).is_none());
+    assert!(
+        torus
+            .intersect(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.0, f32::INFINITY)
+            .is_none()
+    );
     // Straight down onto the top of the tube (major 0.6, minor 0.25).
     let (t, s) = torus
         .intersect(Vec3::new(0.6, 5.0, 0.0), Vec3::NEG_Y, 0.0, f32::INFINITY)

@@ -41,12 +41,28 @@ fn sphere_silhouette_is_the_analytic_disc() {
     let size = 512;
     let cam = camera(2.2);
     let lighting = Lighting::studio(&cam);
-    let image = render(ROCKY, &sphere(), cam, &lighting, Material::default(), ShadeMode::Flat, size, 1);
+    let image = render(
+        ROCKY,
+        &sphere(),
+        cam,
+        &lighting,
+        Material::default(),
+        ShadeMode::Flat,
+        size,
+        1,
+    );
     let area = foreground_mask(&image).iter().filter(|&&m| m).count() as f64;
     let want = analytic_disc_area(0.5, 2.2, &cam, size);
     let err = (area - want).abs() / want;
-    assert!(want > 0.3 * f64::from(size * size), "the disc should fill much of the view: {want}");
-    assert!(err < 0.01, "silhouette {area} px vs analytic {want:.1} px ({:.3}%)", 100.0 * err);
+    assert!(
+        want > 0.3 * f64::from(size * size),
+        "the disc should fill much of the view: {want}"
+    );
+    assert!(
+        err < 0.01,
+        "silhouette {area} px vs analytic {want:.1} px ({:.3}%)",
+        100.0 * err
+    );
 }
 
 #[test]
@@ -54,7 +70,16 @@ fn supersampled_coverage_matches_the_disc_closely() {
     let size = 256;
     let cam = camera(2.0);
     let lighting = Lighting::studio(&cam);
-    let image = render(ROCKY, &sphere(), cam, &lighting, Material::default(), ShadeMode::Flat, size, 16);
+    let image = render(
+        ROCKY,
+        &sphere(),
+        cam,
+        &lighting,
+        Material::default(),
+        ShadeMode::Flat,
+        size,
+        16,
+    );
     let covered: f64 = image.coverage.iter().map(|&c| f64::from(c) / 255.0).sum();
     let want = analytic_disc_area(0.5, 2.0, &cam, size);
     let err = (covered - want).abs() / want;
@@ -66,8 +91,26 @@ fn bump_mapping_leaves_the_silhouette_alone() {
     let size = 192;
     let cam = camera(2.0);
     let lighting = Lighting::studio(&cam);
-    let flat = render(ROCKY, &sphere(), cam, &lighting, Material::default(), ShadeMode::Flat, size, 4);
-    let bump = render(ROCKY, &sphere(), cam, &lighting, Material::default(), ShadeMode::Bump, size, 4);
+    let flat = render(
+        ROCKY,
+        &sphere(),
+        cam,
+        &lighting,
+        Material::default(),
+        ShadeMode::Flat,
+        size,
+        4,
+    );
+    let bump = render(
+        ROCKY,
+        &sphere(),
+        cam,
+        &lighting,
+        Material::default(),
+        ShadeMode::Bump,
+        size,
+        4,
+    );
     assert_eq!(flat.coverage, bump.coverage);
     assert_eq!(fully_covered(&flat), fully_covered(&bump));
     // Pure background pixels are the same set too.

@@ -56,7 +56,10 @@ fn saves_rerender_and_errors_keep_the_last_good_image() {
     let dir = temp_dir();
     let input = dir.join("live.bump");
     let output = dir.join("live.png");
-    save(&input, "fn height(u: float, v: float) -> float { return 0.02 * sin(u * 40.0); }");
+    save(
+        &input,
+        "fn height(u: float, v: float) -> float { return 0.02 * sin(u * 40.0); }",
+    );
     let config = WatchConfig {
         input: input.clone(),
         output: output.clone(),
@@ -86,7 +89,10 @@ fn saves_rerender_and_errors_keep_the_last_good_image() {
     let first = std::fs::read(&output).unwrap();
 
     // First edit: different bumps, different image.
-    save(&input, "fn height(u: float, v: float) -> float { return 0.02 * sin(v * 25.0); }");
+    save(
+        &input,
+        "fn height(u: float, v: float) -> float { return 0.02 * sin(v * 25.0); }",
+    );
     assert!(matches!(next_event(&rx), WatchEvent::Rendered { .. }));
     wait_idle(&rx);
     let second = std::fs::read(&output).unwrap();
@@ -104,7 +110,10 @@ fn saves_rerender_and_errors_keep_the_last_good_image() {
     assert_ne!(second, third);
 
     // A broken save: diagnostics reported, the image stays.
-    save(&input, "fn height(u: float, v: float) -> float { return u +; }");
+    save(
+        &input,
+        "fn height(u: float, v: float) -> float { return u +; }",
+    );
     match next_event(&rx) {
         WatchEvent::Failed(message) => assert!(message.contains("live.bump"), "{message}"),
         other => panic!("expected a failure, got {other:?}"),

@@ -68,6 +68,9 @@ pub struct PreviewOptions {
     pub width: u32,
     pub height: u32,
     pub spp: u32,
+    /// Shader evaluations per pixel (None: one per sample, exact); see
+    /// [`RenderSettings::shading_rate`].
+    pub shading_rate: Option<u32>,
     pub view: ViewOptions,
     /// `NAME=VALUE` assignments, applied over the defaults in order.
     pub params: Vec<String>,
@@ -86,6 +89,7 @@ impl Default for PreviewOptions {
             width: 512,
             height: 512,
             spp: 4,
+            shading_rate: None,
             view: ViewOptions::default(),
             params: Vec::new(),
             background: Background::Environment,
@@ -185,6 +189,14 @@ pub fn check_options(opts: &PreviewOptions) -> Result<(), PreviewError> {
     };
     raycast::check_size(strip_width, opts.height)?;
     raycast::check_spp(opts.spp)?;
+    if let Some(rate) = opts.shading_rate
+        && !(1..=opts.spp).contains(&rate)
+    {
+        return Err(PreviewError::Options(format!(
+            "shading rate {rate}: use 1 to the sample count ({})",
+            opts.spp
+        )));
+    }
     if let Some(t) = opts.tiling
         && !(t.x.is_finite()
             && t.y.is_finite()
@@ -360,6 +372,7 @@ fn render_mode(
         width: opts.width,
         height: opts.height,
         spp: opts.spp,
+        shading_rate: opts.shading_rate.unwrap_or(opts.spp),
         mode: shade_mode,
     };
     Ok(raycast::render(shader, &scene, &settings, progress, stop)?)

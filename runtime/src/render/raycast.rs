@@ -124,13 +124,32 @@ pub struct ShaderRef<'a> {
     pub params: &'a ParamValues,
 }
 
-/// Image size, samples per pixel and mode.
+/// Image size, samples per pixel, shader evaluations per pixel and mode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
+    /// Rays per pixel: coverage and geometry are always this exact.
     pub spp: u32,
+    /// Shader evaluations per pixel, 1..=spp (larger values mean spp). The
+    /// samples of a pixel are split into this many groups in order; each
+    /// group's first hit is evaluated and its (F, F_u, F_v, albedo) shades
+    /// the whole group with each sample's own geometry (as MSAA does).
+    pub shading_rate: u32,
     pub mode: ShadeMode,
+}
+
+impl RenderSettings {
+    /// Every sample evaluated (the exact, slowest setting).
+    pub fn new(width: u32, height: u32, spp: u32, mode: ShadeMode) -> Self {
+        RenderSettings {
+            width,
+            height,
+            spp,
+            shading_rate: spp,
+            mode,
+        }
+    }
 }
 
 /// Why a render failed.
@@ -264,6 +283,8 @@ fn coprime_stride(spp: u32) -> u32 {
 struct Hit {
     /// Pixel index within the block.
     pixel: u32,
+    /// Which shader evaluation of the block shades it.
+    eval: u32,
     n: Vec3,
     dpdu: Vec3,
     dpdv: Vec3,
@@ -274,6 +295,8 @@ struct Hit {
 #[derive(Default)]
 struct Scratch {
     hits: Vec<Hit>,
+    /// The evaluation index of each shading group of the current pixel.
+    group_eval: Vec<u32>,
     u: Vec<f32>,
     v: Vec<f32>,
     f: Vec<f32>,
@@ -309,8 +332,10 @@ pub fn render(
         width,
         height,
         spp,
+        shading_rate,
         mode,
     } = *settings;
+    let groups = shading_rate.clamp(1, spp.max(1));
     check_size(width, height)?;
     check_spp(spp)?;
     // Fail fast on bad params rather than once per block.
@@ -399,6 +424,8 @@ pub fn render(
                     for lx in 0..bw {
                         let x = x0 + lx;
                         let pixel = ly * bw + lx;
+                        s.group_eval.clear();
+                        s.group_eval.resize(groups as usize, u32::MAX);
                         for k in 0..spp {
                             let (ox, oy) = sample_offset(x, y, k, spp, grid);
                             let dir = camera.ray_dir(
@@ -410,10 +437,15 @@ pub fn render(
                                 .intersect(camera.eye, dir, 1e-5, f32::INFINITY)
                             {
                                 Some((_, hit)) => {
-                                    s.u.push(hit.uv.x);
-                                    s.v.push(hit.uv.y);
+                                    let group = (k * groups / spp) as usize;
+                                    if s.group_eval[group] == u32::MAX {
+                                        s.group_eval[group] = s.u.len() as u32;
+                                        s.u.push(hit.uv.x);
+                                        s.v.push(hit.uv.y);
+                                    }
                                     s.hits.push(Hit {
                                         pixel,
+                                        eval: s.group_eval[group],
                                         n: hit.n,
                                         dpdu: hit.dpdu,
                                         dpdv: hit.dpdv,
@@ -427,7 +459,7 @@ pub fn render(
                 }
 
                 // 2. One batch per entry point.
-                let n = s.hits.len();
+                let n = s.u.len();
                 if n > 0 && mode.needs_grad() {
                     s.f.resize(n, 0.0);
                     s.du.resize(n, 0.0);
@@ -457,8 +489,9 @@ pub fn render(
                 }
 
                 // 3. Shade.
-                for (i, hit) in s.hits.iter().enumerate() {
+                for hit in &s.hits {
                     let p = hit.pixel as usize;
+                    let i = hit.eval as usize;
                     s.count[p] += 1;
                     match mode {
                         ShadeMode::Flat | ShadeMode::Bump => {

@@ -148,7 +148,7 @@ pub fn shade(ctx: &ShadeContext<'_>, n: Vec3, n_geo: Vec3, dir: Vec3, albedo: Ve
         if m.specular > 0.0 {
             let h = (l + view).normalize_or_zero();
             let ndh = n.dot(h).max(0.0);
-            highlight += m.specular * ndh.powi(m.shininess) * light.color;
+            highlight += m.specular * pow_int(ndh, m.shininess) * light.color;
         }
     }
     let mut color = albedo * diffuse + highlight;
@@ -166,6 +166,22 @@ pub fn shade(ctx: &ShadeContext<'_>, n: Vec3, n_geo: Vec3, dir: Vec3, albedo: Ve
         color += m.reflectivity * fresnel * ctx.env.radiance(r);
     }
     color
+}
+
+/// `x^k` for k ≥ 0 by squaring (inline; `powi` is a libcall).
+#[inline]
+fn pow_int(x: f32, k: i32) -> f32 {
+    let mut base = x;
+    let mut k = k.max(0) as u32;
+    let mut acc = 1.0;
+    while k > 0 {
+        if k & 1 == 1 {
+            acc *= base;
+        }
+        base *= base;
+        k >>= 1;
+    }
+    acc
 }
 
 static SRGB8_TO_LINEAR: LazyLock<[f32; 256]> = LazyLock::new(|| {

@@ -31,6 +31,7 @@ pub fn jit(source: &str) -> (JitShader, ParamValues) {
 pub const MAGENTA: Vec3 = Vec3::new(1.0, 0.0, 1.0);
 
 /// Renders `surface` against a solid magenta background.
+#[allow(clippy::too_many_arguments)]
 pub fn render(
     source: &str,
     surface: &dyn Surface,
@@ -40,6 +41,19 @@ pub fn render(
     mode: ShadeMode,
     size: u32,
     spp: u32,
+) -> Image {
+    let settings = RenderSettings::new(size, size, spp, mode);
+    render_settings(source, surface, camera, lighting, material, settings)
+}
+
+/// As [`render`], with explicit settings.
+pub fn render_settings(
+    source: &str,
+    surface: &dyn Surface,
+    camera: Camera,
+    lighting: &Lighting,
+    material: Material,
+    settings: RenderSettings,
 ) -> Image {
     let (jit, params) = jit(source);
     let env = Environment::default();
@@ -51,12 +65,6 @@ pub fn render(
         env: &env,
         background: Background::Solid(MAGENTA),
     };
-    let settings = RenderSettings {
-        width: size,
-        height: size,
-        spp,
-        mode,
-    };
     let shader = ShaderRef {
         jit: &jit,
         params: &params,
@@ -66,11 +74,7 @@ pub fn render(
 
 /// Pixels that are not the background colour.
 pub fn foreground_mask(image: &Image) -> Vec<bool> {
-    image
-        .rgb
-        .chunks(3)
-        .map(|p| p != [255, 0, 255])
-        .collect()
+    image.rgb.chunks(3).map(|p| p != [255, 0, 255]).collect()
 }
 
 /// Pixels every sample of which hit the surface.
