@@ -186,7 +186,7 @@ fn albedo(u: float, v: float) -> vec3 { return vec3(u, v, 0.5); }";
         .install(go);
     assert_eq!(a, b);
     assert_eq!(a, single);
-    assert!(a.coverage.iter().any(|&c| c == 255) && a.coverage.iter().any(|&c| c == 0));
+    assert!(a.coverage.contains(&255) && a.coverage.contains(&0));
 }
 
 #[test]
