@@ -254,8 +254,11 @@ fn sample_offset(x: u32, y: u32, s: u32, spp: u32, grid: u32) -> (f32, f32) {
     let jx = unit(h);
     let jy = unit(h.wrapping_mul(0x9e37_79b9) ^ 0x5bd1_e995);
     if grid * grid == spp {
-        let g = grid as f32;
-        (((s % grid) as f32 + jx) / g, ((s / grid) as f32 + jy) / g)
+        let inv = 1.0 / grid as f32;
+        (
+            ((s % grid) as f32 + jx) * inv,
+            ((s / grid) as f32 + jy) * inv,
+        )
     } else {
         // Rows are a fixed permutation of the columns (a stride coprime
         // with spp), so both axes are stratified.
@@ -383,6 +386,7 @@ pub fn render(
     let band_px = (width * BAND_ROWS) as usize;
     let inv_spp = 1.0 / spp as f32;
     let camera = &scene.camera;
+    let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
 
     let results: Vec<BandResult> = rgb
         .par_chunks_mut(3 * band_px)
@@ -428,10 +432,8 @@ pub fn render(
                         s.group_eval.resize(groups as usize, u32::MAX);
                         for k in 0..spp {
                             let (ox, oy) = sample_offset(x, y, k, spp, grid);
-                            let dir = camera.ray_dir(
-                                (x as f32 + ox) / width as f32,
-                                (y as f32 + oy) / height as f32,
-                            );
+                            let dir = camera
+                                .ray_dir((x as f32 + ox) * inv_width, (y as f32 + oy) * inv_height);
                             match scene
                                 .surface
                                 .intersect(camera.eye, dir, 1e-5, f32::INFINITY)

@@ -85,9 +85,9 @@ pub struct Material {
 impl Default for Material {
     fn default() -> Self {
         Material {
-            specular: 0.25,
+            specular: 0.2,
             shininess: 40,
-            reflectivity: 1.0,
+            reflectivity: 0.6,
         }
     }
 }

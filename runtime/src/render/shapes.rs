@@ -131,7 +131,7 @@ pub fn fast_atan2(y: f32, x: f32) -> f32 {
 
 /// u around the y axis: 0 at −z, 0.5 at +z, increasing towards +x at the front.
 fn around_y(p: Vec3) -> f32 {
-    let s = fast_atan2(-p.x, -p.z) / TAU;
+    let s = fast_atan2(-p.x, -p.z) * (1.0 / TAU);
     if s < 0.0 { s + 1.0 } else { s }
 }
 
@@ -249,8 +249,13 @@ impl Sphere {
 
     /// The sample at `p` on the sphere with unit normal `n` and parameters (s, t).
     fn sample_at(&self, p: Vec3, n: Vec3, s: f32, t: f32) -> SurfaceSample {
+        self.sample_at_rho(p, n, (p.x * p.x + p.z * p.z).sqrt(), s, t)
+    }
+
+    /// As `sample_at`, with ρ = distance of `p` from the y axis given.
+    #[inline]
+    fn sample_at_rho(&self, p: Vec3, n: Vec3, rho: f32, s: f32, t: f32) -> SurfaceSample {
         let r = self.radius;
-        let rho = (p.x * p.x + p.z * p.z).sqrt();
         // ∂P/∂t = π·(−x·y/ρ, ρ, −z·y/ρ); at a pole use the limit along s.
         let dpdt = if rho > 1e-7 * r {
             PI * Vec3::new(-p.x * p.y / rho, rho, -p.z * p.y / rho)
@@ -282,18 +287,20 @@ impl Surface for Sphere {
             return None;
         }
         let root = disc.sqrt();
-        let near = (-b - root) / a;
-        let far = (-b + root) / a;
+        let inv_a = 1.0 / a;
+        let near = (-b - root) * inv_a;
+        let far = (-b + root) * inv_a;
         let t = [near, far]
             .into_iter()
             .find(|&t| t > f64::from(t_min) && t < f64::from(t_max))?;
-        let p = o + t * d;
-        let n = p.normalize().as_vec3();
+        // On the sphere up to rounding: scaling by 1/r is as good as a normalize.
+        let n = ((o + t * d) * (1.0 / f64::from(r))).as_vec3();
         let p = n * r;
+        let rho_n = (n.x * n.x + n.z * n.z).sqrt();
         let s = around_y(p);
         // asin(n.y) without the libm call.
-        let tt = fast_atan2(n.y, n.x.hypot(n.z)) / PI + 0.5;
-        Some((t as f32, self.sample_at(p, n, s, tt)))
+        let tt = fast_atan2(n.y, rho_n) * (1.0 / PI) + 0.5;
+        Some((t as f32, self.sample_at_rho(p, n, rho_n * r, s, tt)))
     }
 
     fn tessellate(&self, resolution: u32) -> Mesh {
