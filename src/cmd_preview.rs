@@ -3,6 +3,7 @@
 
 use std::io::{IsTerminal, Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -252,7 +253,8 @@ fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
 /// taken half a second (and never when quiet or not a terminal).
 struct Bar {
     bar: ProgressBar,
-    started: Instant,
+    /// When the current piece of work began.
+    started: Mutex<Instant>,
     visible: AtomicBool,
     enabled: bool,
 }
@@ -267,7 +269,7 @@ impl Bar {
         }
         Bar {
             bar,
-            started: Instant::now(),
+            started: Mutex::new(Instant::now()),
             visible: AtomicBool::new(false),
             enabled: !quiet && std::io::stderr().is_terminal(),
         }
@@ -276,6 +278,9 @@ impl Bar {
 
 impl Progress for Bar {
     fn begin(&self, what: &str, total: u64) {
+        if let Ok(mut started) = self.started.lock() {
+            *started = Instant::now();
+        }
         self.bar.set_message(what.to_string());
         self.bar.set_length(total);
         self.bar.set_position(0);
@@ -285,7 +290,10 @@ impl Progress for Bar {
         self.bar.inc(steps);
         if self.enabled
             && !self.visible.load(Ordering::Relaxed)
-            && self.started.elapsed() > Duration::from_millis(500)
+            && self
+                .started
+                .lock()
+                .is_ok_and(|s| s.elapsed() > Duration::from_millis(500))
             && !self.visible.swap(true, Ordering::Relaxed)
         {
             self.bar.set_draw_target(ProgressDrawTarget::stderr());
