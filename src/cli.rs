@@ -104,6 +104,10 @@ enum Command {
     },
     /// Bake normal, height and albedo maps (CPU JIT, or --gpu).
     Bake(crate::cmd_bake::BakeArgs),
+    /// Render a preview image of the shader on a shape.
+    Preview(crate::cmd_preview::PreviewArgs),
+    /// Re-render a preview on every save of the file.
+    Watch(crate::cmd_preview::WatchArgs),
 }
 
 /// A user-facing failure: the message is printed as is, exit status 1.
@@ -142,6 +146,8 @@ pub fn run() -> i32 {
             json,
         } => eval(&file, &at, &param, backend, json),
         Command::Bake(args) => crate::cmd_bake::run(&args).map_err(Failure),
+        Command::Preview(args) => crate::cmd_preview::run(&args).map_err(Failure),
+        Command::Watch(args) => crate::cmd_preview::watch(&args).map_err(Failure),
     };
     match result {
         Ok(()) => 0,

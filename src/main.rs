@@ -5,6 +5,7 @@
 
 mod cli;
 mod cmd_bake;
+mod cmd_preview;
 
 fn main() {
     let code = cli::run();
