@@ -54,6 +54,10 @@ pub struct PreviewArgs {
     pub mesh: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "bump")]
     pub mode: ModeArg,
+    /// Displacement tessellation: vertices along each parameter direction,
+    /// 2 to 4096 (default: the larger image side, at most 1024).
+    #[arg(long, value_name = "N")]
+    pub tess: Option<u32>,
     /// Image size, `WxH` or `N` for N×N (each panel with --compare).
     #[arg(long, default_value = "512x512", value_name = "WxH")]
     pub size: String,
@@ -167,9 +171,6 @@ fn parse_background(text: &str) -> Result<Background, String> {
 
 /// The library options for `args`.
 pub fn options(args: &PreviewArgs) -> Result<PreviewOptions, String> {
-    if args.mesh.is_some() {
-        return Err("error: --mesh is not yet available (the OBJ loader has not landed)".into());
-    }
     let (width, height) = parse_size(&args.size)?;
     let opts = PreviewOptions {
         shape: match args.shape {
@@ -178,6 +179,8 @@ pub fn options(args: &PreviewArgs) -> Result<PreviewOptions, String> {
             ShapeArg::Cylinder => ShapeKind::Cylinder,
             ShapeArg::Torus => ShapeKind::Torus,
         },
+        mesh: args.mesh.clone(),
+        tess: args.tess,
         tiling: args
             .tiling
             .as_deref()

@@ -1,5 +1,6 @@
 //! End-to-end tests of `wrinkle preview`: PNG on standard output, atomic
-//! file output, refused sizes and unavailable modes, param checks.
+//! file output, refused sizes, param, mesh and tessellation checks,
+//! displacement and OBJ meshes end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
@@ -131,22 +132,70 @@ fn absurd_sizes_are_refused_before_any_work() {
 }
 
 #[test]
-fn bad_params_and_unavailable_modes_are_clear_errors() {
+fn bad_params_meshes_and_tessellations_are_clear_errors() {
     let o = wrinkle(
         &["preview", "-", "-o", "-", "--param", "freq=500"],
         Some(RIPPLE),
     );
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("freq"), "{}", stderr(&o));
-    let o = wrinkle(
-        &["preview", "-", "-o", "-", "--mode", "displace"],
-        Some(RIPPLE),
-    );
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("not yet available"), "{}", stderr(&o));
     let o = wrinkle(&["preview", "-", "--size", "8"], Some(RIPPLE));
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("-o"), "{}", stderr(&o));
+    let o = wrinkle(
+        &["preview", "-", "-o", "-", "--mesh", "no/such/mesh.obj"],
+        Some(RIPPLE),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no/such/mesh.obj"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    let o = wrinkle(
+        &[
+            "preview",
+            "-",
+            "-o",
+            "-",
+            "--mesh",
+            "runtime/tests/assets/no_uvs.obj",
+        ],
+        Some(RIPPLE),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("texture coordinates"), "{}", stderr(&o));
+    for tess in ["1", "5000"] {
+        let o = wrinkle(
+            &[
+                "preview", "-", "-o", "-", "--mode", "displace", "--tess", tess,
+            ],
+            Some(RIPPLE),
+        );
+        assert_eq!(o.status.code(), Some(1), "--tess {tess}");
+        assert!(stderr(&o).contains("--tess"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn displacement_and_meshes_render() {
+    for args in [
+        &["--mode", "displace"][..],
+        &["--mode", "displace", "--tess", "64", "--shape", "torus"][..],
+        &["--mesh", "runtime/tests/assets/cube.obj"][..],
+        &[
+            "--mesh",
+            "runtime/tests/assets/cube.obj",
+            "--mode",
+            "displace",
+        ][..],
+    ] {
+        let mut all = vec![
+            "preview", "-", "-o", "-", "--size", "48x32", "--spp", "4", "--quiet",
+        ];
+        all.extend_from_slice(args);
+        let o = wrinkle(&all, Some(RIPPLE));
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(o.stdout.starts_with(PNG_MAGIC), "{args:?}");
+        assert_eq!(png_size(&o.stdout), (48, 32), "{args:?}");
+    }
 }
 
 #[test]

@@ -10,17 +10,25 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 use wrinkle_compiler::ir::{Module, ParamValues};
 use wrinkle_compiler::params;
 
 use super::camera::{self, Camera, ViewOptions};
+use super::displace::{self, CameraSpec, DisplaceError, ShadeInput};
 use super::env::Environment;
+use super::mesh::{MeshError, MeshSurface};
+use super::raster;
 use super::raycast::{
-    self, Background, Image, Progress, RenderError, RenderSettings, Scene, ShadeMode, ShaderRef,
+    self, Background, DEFAULT_ALBEDO, Image, Progress, RenderError, RenderSettings, Scene,
+    ShadeMode, ShaderRef,
 };
-use super::shade::{Lighting, Material};
+use super::shade::{
+    Lighting, Material, ShadeContext, linear_to_srgb8, shade, srgb_unit_to_linear, unit_to_u8,
+};
 use super::shapes::{Shape, ShapeKind};
+use super::surface::Surface;
 use super::text::Canvas;
 use crate::jit::{JitError, JitShader};
 
@@ -31,7 +39,7 @@ pub enum PreviewMode {
     Flat,
     Normals,
     Height,
-    /// True displacement (the displacement renderer).
+    /// True displacement: tessellated, displaced, z-buffered (`displace.rs`).
     Displace,
 }
 
@@ -61,6 +69,12 @@ impl PreviewMode {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PreviewOptions {
     pub shape: ShapeKind,
+    /// A UV-mapped OBJ mesh to render instead of `shape` (its own UVs;
+    /// `tiling` does not apply).
+    pub mesh: Option<PathBuf>,
+    /// Displacement tessellation: vertices along each parameter direction
+    /// (None: from the image size, see [`displace::tessellation_resolution`]).
+    pub tess: Option<u32>,
     /// Texture repeats over the shape (None: the shape's default).
     pub tiling: Option<Vec2>,
     pub mode: PreviewMode,
@@ -84,6 +98,8 @@ impl Default for PreviewOptions {
     fn default() -> Self {
         PreviewOptions {
             shape: ShapeKind::Sphere,
+            mesh: None,
+            tess: None,
             tiling: None,
             mode: PreviewMode::Bump,
             width: 512,
@@ -110,8 +126,10 @@ pub enum PreviewError {
     Options(String),
     Jit(JitError),
     Render(RenderError),
-    /// A feature that has not landed yet.
-    NotAvailable(String),
+    /// The OBJ mesh could not be loaded.
+    Mesh(MeshError),
+    /// The displacement renderer refused the scene.
+    Displace(DisplaceError),
     /// Reading an input or writing an output.
     Io(String),
 }
@@ -120,12 +138,13 @@ impl fmt::Display for PreviewError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             PreviewError::Compile(m) => f.write_str(m),
-            PreviewError::Param(m)
-            | PreviewError::Options(m)
-            | PreviewError::NotAvailable(m)
-            | PreviewError::Io(m) => write!(f, "error: {m}"),
+            PreviewError::Param(m) | PreviewError::Options(m) | PreviewError::Io(m) => {
+                write!(f, "error: {m}")
+            }
             PreviewError::Jit(e) => write!(f, "error: {e}"),
             PreviewError::Render(e) => write!(f, "error: {e}"),
+            PreviewError::Mesh(e) => write!(f, "error: {e}"),
+            PreviewError::Displace(e) => write!(f, "error: {e}"),
         }
     }
 }
@@ -137,6 +156,15 @@ impl From<RenderError> for PreviewError {
         match e {
             RenderError::Size(m) => PreviewError::Options(m),
             e => PreviewError::Render(e),
+        }
+    }
+}
+
+impl From<DisplaceError> for PreviewError {
+    fn from(e: DisplaceError) -> Self {
+        match e {
+            DisplaceError::Jit(e) => PreviewError::Jit(e),
+            e => PreviewError::Displace(e),
         }
     }
 }
@@ -210,6 +238,10 @@ pub fn check_options(opts: &PreviewOptions) -> Result<(), PreviewError> {
             t.x, t.y
         )));
     }
+    if let Some(n) = opts.tess {
+        displace::tessellation_resolution((opts.width, opts.height), Some(n))
+            .map_err(|e| PreviewError::Options(e.to_string()))?;
+    }
     let view = &opts.view;
     let finite = |x: Option<f32>| x.is_none_or(f32::is_finite);
     if !(finite(view.azimuth_deg) && finite(view.elevation_deg)) {
@@ -254,6 +286,46 @@ pub fn camera_for(shape: &Shape, opts: &PreviewOptions) -> Camera {
     )
 }
 
+/// What a preview shows: one of the analytic shapes, or an OBJ mesh.
+#[derive(Clone, Debug)]
+pub enum Subject {
+    Shape(Shape),
+    Mesh(Box<MeshSurface>),
+}
+
+impl Subject {
+    /// The mesh `opts.mesh` names (loaded now), else `opts.shape`.
+    pub fn from_options(opts: &PreviewOptions) -> Result<Subject, PreviewError> {
+        match &opts.mesh {
+            Some(path) => MeshSurface::from_obj_path(path)
+                .map(|m| Subject::Mesh(Box::new(m)))
+                .map_err(PreviewError::Mesh),
+            None => Ok(Subject::Shape(opts.shape.build(opts.tiling))),
+        }
+    }
+
+    pub fn surface(&self) -> &dyn Surface {
+        match self {
+            Subject::Shape(s) => s,
+            Subject::Mesh(m) => m.as_ref(),
+        }
+    }
+
+    /// The camera `opts` asks for, framing the subject (a mesh by its
+    /// bounding box, with the generic default elevation).
+    pub fn camera(&self, opts: &PreviewOptions) -> Camera {
+        match self {
+            Subject::Shape(s) => camera_for(s, opts),
+            Subject::Mesh(m) => camera::frame(
+                m.bounds(),
+                None,
+                &opts.view,
+                opts.width as f32 / opts.height as f32,
+            ),
+        }
+    }
+}
+
 /// Compiles `bytes` and renders the preview.
 pub fn preview_source(
     bytes: &[u8],
@@ -283,10 +355,8 @@ pub fn preview_module(
 ) -> Result<Preview, PreviewError> {
     check_options(opts)?;
     let values = param_values(module, &opts.params)?;
-    if opts.mode == PreviewMode::Displace && !opts.compare {
-        // Before compiling: say so at once.
-        displace_unavailable()?;
-    }
+    // Before compiling: a bad mesh path is reported at once.
+    let subject = Subject::from_options(opts)?;
     let t0 = Instant::now();
     let jit = JitShader::compile(module)?;
     let jit_time = t0.elapsed();
@@ -295,7 +365,7 @@ pub fn preview_module(
         jit: &jit,
         params: &values,
     };
-    let image = render_preview(&shader, opts, env, progress, stop)?;
+    let image = render_subject(&shader, &subject, opts, env, progress, stop)?;
     Ok(Preview {
         image,
         timings: Timings {
@@ -306,9 +376,23 @@ pub fn preview_module(
     })
 }
 
-/// Renders with an already compiled shader (one image, or the strip).
+/// Renders with an already compiled shader (one image, or the strip),
+/// loading the subject (shape or mesh) `opts` names.
 pub fn render_preview(
     shader: &ShaderRef<'_>,
+    opts: &PreviewOptions,
+    env: &Environment,
+    progress: &dyn Progress,
+    stop: Option<&AtomicBool>,
+) -> Result<Image, PreviewError> {
+    let subject = Subject::from_options(opts)?;
+    render_subject(shader, &subject, opts, env, progress, stop)
+}
+
+/// Renders `subject` with an already compiled shader (one image, or the strip).
+pub fn render_subject(
+    shader: &ShaderRef<'_>,
+    subject: &Subject,
     opts: &PreviewOptions,
     env: &Environment,
     progress: &dyn Progress,
@@ -319,46 +403,36 @@ pub fn render_preview(
         let panels = [PreviewMode::Flat, PreviewMode::Bump, PreviewMode::Displace];
         let mut images = Vec::with_capacity(panels.len());
         for mode in panels {
-            let mut image = match render_mode(shader, opts, mode, env, progress, stop) {
-                Ok(image) => image,
-                Err(PreviewError::NotAvailable(_)) => {
-                    Image::filled(opts.width, opts.height, [64, 64, 64])
-                }
-                Err(e) => return Err(e),
-            };
-            let label = if mode == PreviewMode::Displace && displace_unavailable().is_err() {
-                "displace: not yet available".to_string()
-            } else {
-                mode.name().to_string()
-            };
+            let mut image = render_mode(shader, subject, opts, mode, env, progress, stop)?;
+            let label = mode.name();
             let scale = (opts.width.min(opts.height) / 200).clamp(1, 6);
             Canvas {
                 rgb: &mut image.rgb,
                 width: image.width,
                 height: image.height,
             }
-            .label(&label, scale, 2 * scale);
+            .label(label, scale, 2 * scale);
             images.push(image);
         }
         Ok(side_by_side(&images))
     } else {
-        render_mode(shader, opts, opts.mode, env, progress, stop)
+        render_mode(shader, subject, opts, opts.mode, env, progress, stop)
     }
 }
 
 fn render_mode(
     shader: &ShaderRef<'_>,
+    subject: &Subject,
     opts: &PreviewOptions,
     mode: PreviewMode,
     env: &Environment,
     progress: &dyn Progress,
     stop: Option<&AtomicBool>,
 ) -> Result<Image, PreviewError> {
-    let shape = opts.shape.build(opts.tiling);
-    let camera = camera_for(&shape, opts);
+    let camera = subject.camera(opts);
     let lighting = Lighting::studio(&camera);
     let scene = Scene {
-        surface: &shape,
+        surface: subject.surface(),
         camera,
         lighting: &lighting,
         material: opts.material,
@@ -366,7 +440,7 @@ fn render_mode(
         background: opts.background,
     };
     let Some(shade_mode) = mode.shade_mode() else {
-        return render_displaced(shader, &scene, opts);
+        return render_displaced(shader, &scene, opts, progress, stop);
     };
     let settings = RenderSettings {
         width: opts.width,
@@ -378,20 +452,125 @@ fn render_mode(
     Ok(raycast::render(shader, &scene, &settings, progress, stop)?)
 }
 
-/// The hook for the displacement renderer (`render/displace.rs`, another
-/// helper's): until it lands, `--mode displace` is refused.
-fn render_displaced(
-    _shader: &ShaderRef<'_>,
-    _scene: &Scene<'_>,
-    _opts: &PreviewOptions,
-) -> Result<Image, PreviewError> {
-    displace_unavailable().map(|()| Image::filled(1, 1, [0, 0, 0]))
+/// Supersampling factor per axis for the displacement renderer: about
+/// √spp (it rasterises one sample per pixel centre, so `spp` becomes a k×k
+/// grid of sub-pixels), reduced until the big image fits the rasteriser.
+pub fn displace_supersampling(width: u32, height: u32, spp: u32) -> u32 {
+    let mut k = ((spp.max(1) as f32).sqrt().round() as u32).max(1);
+    while k > 1
+        && (u64::from(width) * u64::from(k) > u64::from(raster::MAX_SIDE)
+            || u64::from(height) * u64::from(k) > u64::from(raster::MAX_SIDE)
+            || u64::from(width) * u64::from(height) * u64::from(k * k) > raster::MAX_PIXELS)
+    {
+        k -= 1;
+    }
+    k
 }
 
-fn displace_unavailable() -> Result<(), PreviewError> {
-    Err(PreviewError::NotAvailable(
-        "--mode displace is not yet available (the displacement renderer has not landed)".into(),
-    ))
+/// True displacement with the preview's camera, lights and environment:
+/// [`displace::render_displaced`] at k× the size (see
+/// [`displace_supersampling`]), each visible sub-pixel shaded with the
+/// displaced surface's own normal, misses showing the background, then a
+/// k×k box filter in linear light.
+fn render_displaced(
+    shader: &ShaderRef<'_>,
+    scene: &Scene<'_>,
+    opts: &PreviewOptions,
+    progress: &dyn Progress,
+    stop: Option<&AtomicBool>,
+) -> Result<Image, PreviewError> {
+    if stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
+        return Err(PreviewError::Render(RenderError::Cancelled));
+    }
+    let (width, height) = (opts.width, opts.height);
+    let k = displace_supersampling(width, height, opts.spp);
+    let (big_w, big_h) = (width * k, height * k);
+    let resolution = displace::tessellation_resolution((width, height), opts.tess)?;
+    let cam = scene.camera;
+    let spec = CameraSpec {
+        eye: cam.eye,
+        target: cam.eye + cam.forward,
+        up: cam.up,
+        fov_y_degrees: 2.0 * cam.tan_half_fov.atan().to_degrees(),
+    };
+    let ctx = ShadeContext {
+        lighting: scene.lighting,
+        material: scene.material,
+        env: scene.env,
+    };
+    let shade_pixel = |input: &ShadeInput| -> [f32; 3] {
+        let dir = -input.view_dir;
+        // The displaced normal is both the shading and the geometric normal;
+        // seen from behind, shade the other side (as the ray caster does).
+        let n = if input.n.dot(dir) > 0.0 {
+            -input.n
+        } else {
+            input.n
+        };
+        let albedo = input.albedo.map_or(DEFAULT_ALBEDO, |c| {
+            Vec3::new(
+                srgb_unit_to_linear(c[0]),
+                srgb_unit_to_linear(c[1]),
+                srgb_unit_to_linear(c[2]),
+            )
+        });
+        shade(&ctx, n, n, dir, albedo).to_array()
+    };
+    progress.begin("displacing", 1);
+    let frame = displace::render_displaced(
+        scene.surface,
+        shader.jit,
+        shader.params,
+        &spec,
+        (big_w, big_h),
+        Some(resolution),
+        &shade_pixel,
+    )?;
+    let n_pixels = width as usize * height as usize;
+    let mut rgb = vec![0u8; 3 * n_pixels];
+    let mut coverage = vec![0u8; n_pixels];
+    let inv = 1.0 / (k * k) as f32;
+    let (inv_w, inv_h) = (1.0 / big_w as f32, 1.0 / big_h as f32);
+    // Rows in parallel: misses evaluate the environment per sub-pixel.
+    rgb.par_chunks_mut(3 * width as usize)
+        .zip(coverage.par_chunks_mut(width as usize))
+        .enumerate()
+        .for_each(|(y, (row_rgb, row_cov))| {
+            let y = y as u32;
+            for x in 0..width {
+                let mut sum = Vec3::ZERO;
+                let mut hits = 0u32;
+                for sy in 0..k {
+                    for sx in 0..k {
+                        let (bx, by) = (x * k + sx, y * k + sy);
+                        if frame.is_covered(bx, by) {
+                            sum += Vec3::from_array(frame.pixel(bx, by));
+                            hits += 1;
+                        } else {
+                            let dir =
+                                cam.ray_dir((bx as f32 + 0.5) * inv_w, (by as f32 + 0.5) * inv_h);
+                            sum += raycast::background_color(scene, dir, true);
+                        }
+                    }
+                }
+                let c = sum * inv;
+                let i = x as usize;
+                row_rgb[3 * i..3 * i + 3].copy_from_slice(&[
+                    linear_to_srgb8(c.x),
+                    linear_to_srgb8(c.y),
+                    linear_to_srgb8(c.z),
+                ]);
+                row_cov[i] = unit_to_u8(hits as f32 * inv);
+            }
+        });
+    progress.advance(1);
+    progress.end();
+    Ok(Image {
+        width,
+        height,
+        rgb,
+        coverage,
+    })
 }
 
 /// Images of one height, left to right.

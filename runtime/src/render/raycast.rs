@@ -323,6 +323,32 @@ struct BandResult {
     f_mean: Vec<f32>,
 }
 
+/// What a ray along `dir` that misses the surface sees: linear radiance
+/// when `lit` (lit modes average in linear light), display values otherwise.
+pub fn background_color(scene: &Scene<'_>, dir: Vec3, lit: bool) -> Vec3 {
+    match scene.background {
+        Background::Solid(c) => {
+            if lit {
+                Vec3::new(
+                    srgb_unit_to_linear(c.x),
+                    srgb_unit_to_linear(c.y),
+                    srgb_unit_to_linear(c.z),
+                )
+            } else {
+                c
+            }
+        }
+        Background::Environment => {
+            let r = scene.env.radiance(dir);
+            if lit {
+                r
+            } else {
+                Vec3::new(srgb_encode(r.x), srgb_encode(r.y), srgb_encode(r.z))
+            }
+        }
+    }
+}
+
 /// Renders `scene` with `shader`. `stop` is polled between blocks.
 pub fn render(
     shader: &ShaderRef<'_>,
@@ -356,29 +382,7 @@ pub fn render(
         env: scene.env,
     };
     let lit = mode.is_lit();
-    let background = |dir: Vec3| -> Vec3 {
-        match scene.background {
-            Background::Solid(c) => {
-                if lit {
-                    Vec3::new(
-                        srgb_unit_to_linear(c.x),
-                        srgb_unit_to_linear(c.y),
-                        srgb_unit_to_linear(c.z),
-                    )
-                } else {
-                    c
-                }
-            }
-            Background::Environment => {
-                let r = scene.env.radiance(dir);
-                if lit {
-                    r
-                } else {
-                    Vec3::new(srgb_encode(r.x), srgb_encode(r.y), srgb_encode(r.z))
-                }
-            }
-        }
-    };
+    let background = |dir: Vec3| background_color(scene, dir, lit);
 
     let n_pixels = width as usize * height as usize;
     let mut rgb = vec![0u8; 3 * n_pixels];
