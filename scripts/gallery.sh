@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # gallery.sh — renders every examples/*.bump to docs/gallery/NAME.png on a
-# sphere (512×512) with `wrinkle preview`, for the README's material gallery.
+# sphere with `wrinkle preview`, for the README's material gallery.
 #
 # Usage: scripts/gallery.sh [NAME…]   (no names: every example)
+# GALLERY_SIZE (default 256, so the committed PNGs stay small) sets the
+# side in pixels; WRINKLE names a prebuilt binary instead of `cargo run`.
 # Run from anywhere; paths are relative to the repository root. The preview
 # sphere repeats the texture 2×1 (a tile stays square) and faces the camera
 # with u = 1, so a material with one feature centred on the unit plane moves
@@ -13,6 +15,12 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 mkdir -p docs/gallery
+size="${GALLERY_SIZE:-256}"
+if [ -n "${WRINKLE:-}" ]; then
+    wrinkle=("$WRINKLE")
+else
+    wrinkle=(cargo run --release --quiet --)
+fi
 
 extra_flags() {
     case "$1" in
@@ -37,7 +45,7 @@ for name in "${names[@]}"; do
     echo "rendering $src -> $out"
     start=$(date +%s)
     # shellcheck disable=SC2046 # the extra flags are meant to split into words
-    cargo run --release --quiet -- preview "$src" -o "$out" --shape sphere --size 512x512 $(extra_flags "$name")
+    "${wrinkle[@]}" preview "$src" -o "$out" --shape sphere --size "${size}x${size}" --quiet $(extra_flags "$name")
     echo "  $(( $(date +%s) - start )) s"
 done
 echo "gallery.sh: rendered ${#names[@]} example(s) into docs/gallery/"
