@@ -468,7 +468,7 @@ pub fn displace_supersampling(width: u32, height: u32, spp: u32) -> u32 {
 }
 
 /// True displacement with the preview's camera, lights and environment:
-/// [`displace::render_displaced`] at k× the size (see
+/// the steps of [`displace::render_displaced`] at k× the size (see
 /// [`displace_supersampling`]), each visible sub-pixel shaded with the
 /// displaced surface's own normal, misses showing the background, then a
 /// k×k box filter in linear light.
@@ -516,16 +516,32 @@ fn render_displaced(
         });
         shade(&ctx, n, n, dir, albedo).to_array()
     };
-    progress.begin("displacing", 1);
-    let frame = displace::render_displaced(
-        scene.surface,
+    // Three steps (displace, rasterise and shade, filter), so the progress
+    // bar can show during long ones and a stop request is seen between them.
+    let cancelled = || stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
+    progress.begin("displacing", 3);
+    raster::check_size((big_w, big_h)).map_err(DisplaceError::from)?;
+    let mesh = scene.surface.tessellate(resolution);
+    let displaced = displace::displace_mesh(
+        &mesh,
         shader.jit,
         shader.params,
+        displace::NormalMethod::Analytic,
+    )?;
+    drop(mesh);
+    progress.advance(1);
+    if cancelled() {
+        progress.end();
+        return Err(PreviewError::Render(RenderError::Cancelled));
+    }
+    let frame = displace::render_mesh(
+        &displaced,
+        Some((shader.jit, shader.params)),
         &spec,
         (big_w, big_h),
-        Some(resolution),
         &shade_pixel,
     )?;
+    progress.advance(1);
     let n_pixels = width as usize * height as usize;
     let mut rgb = vec![0u8; 3 * n_pixels];
     let mut coverage = vec![0u8; n_pixels];
