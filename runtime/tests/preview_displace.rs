@@ -160,6 +160,19 @@ fn bad_meshes_and_tessellations_are_errors() {
         render(BUMPY, &no_uvs).unwrap_err(),
         PreviewError::Mesh(_)
     ));
+    // Over the rasteriser's 2^25 pixels: refused before compiling.
+    let huge = options(PreviewMode::Displace, 8192);
+    let e = preview_module(
+        &module(BUMPY),
+        &huge,
+        &Environment::default(),
+        &NoProgress,
+        None,
+    )
+    .unwrap_err();
+    assert!(matches!(e, PreviewError::Options(_)), "{e}");
+    assert!(e.to_string().contains("too large"), "{e}");
+    assert!(wrinkle_runtime::render::preview::check_options(&huge).is_err());
     for tess in [0, 1, 5000] {
         let opts = PreviewOptions {
             tess: Some(tess),

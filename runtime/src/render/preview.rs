@@ -238,6 +238,11 @@ pub fn check_options(opts: &PreviewOptions) -> Result<(), PreviewError> {
             t.x, t.y
         )));
     }
+    if opts.mode == PreviewMode::Displace || opts.compare {
+        // The rasteriser's limit is lower than the ray caster's.
+        raster::check_size((opts.width, opts.height))
+            .map_err(|e| PreviewError::Options(format!("--mode displace: {e}")))?;
+    }
     if let Some(n) = opts.tess {
         displace::tessellation_resolution((opts.width, opts.height), Some(n))
             .map_err(|e| PreviewError::Options(e.to_string()))?;
