@@ -1394,6 +1394,9 @@ enum Shifts {
     /// Up to ±60 periods away (|p| < 256, so p + k·period stays exact) of
     /// points in [−period, 2·period).
     Far,
+    /// About ±1000 cells away, from points in [−period, 2·period) rounded
+    /// to multiples of 2^-12 (so p + k·period stays exact in f32).
+    Thousand,
 }
 
 /// f(p + k·period) == f(p) to 1e-5, value and both derivatives, for integer
@@ -1418,6 +1421,8 @@ fn check_periodic(dim: Dim, call: &str, period: &[f64], shifts: Shifts, seed: u6
             &[-1.0, 1.0, -1.0],
         ],
         (Dim::Three, Shifts::Far) => &[&[3.0, -2.0, 2.0], &[-5.0, 7.0, -9.0], &[40.0, -50.0, 30.0]],
+        (Dim::Two, Shifts::Thousand) => &[&[250.0, -333.0], &[-250.0, 333.0]],
+        (Dim::Three, Shifts::Thousand) => &[&[333.0, -500.0, 250.0], &[-333.0, 500.0, -250.0]],
     };
     let mut rng = Rng(seed);
     let mut worst = 0.0f64;
@@ -1427,6 +1432,7 @@ fn check_periodic(dim: Dim, call: &str, period: &[f64], shifts: Shifts, seed: u6
             .map(|&x| match shifts {
                 Shifts::Near => exact(rng.uniform(0.0, x)),
                 Shifts::Far => exact(rng.uniform(-x, 2.0 * x)),
+                Shifts::Thousand => ((rng.uniform(-x, 2.0 * x) * 4096.0).round() / 4096.0) as f32,
             } as f64)
             .collect();
         let base = f.at(&p, &[]);
@@ -1502,23 +1508,22 @@ fn periodic_fbm_repeats_across_the_seams() {
     );
 }
 
-/// docs/prelude.md: periodic fbm is "exactly periodic with `period`". It is
-/// only up to the f32 rounding of the octave points `2^k p + k·offset`,
-/// whose ulp grows with |p|: F_u of `fbm(p, 3, vec2(4, 3))` at
-/// p = (5.9732, 1.1630) is −0.4825468, at p + (28, 15) −0.4825734 (2.7e-5
-/// apart), at p + (400, 300) −0.4824572 (9e-5; F_v 2e-4). perlin(p, period)
-/// and worley(p, period) are bit-exact (they use p − floor(p)).
+/// docs/prelude.md: periodic fbm is exactly periodic with `period`. It
+/// reduces p into the base period before the octave loop, so the octave
+/// points `2^k q + k·offset` are the same f32 values for p and p + k·period
+/// (before that fix F_u differed by 2.7e-5 at 7 periods, 2e-4 at 100).
 #[test]
-#[ignore = "bug: periodic fbm is periodic only to f32 rounding of 2^k·p + k·offset (derivatives off by 3e-5 at 7 periods, 2e-4 at 100)"]
 fn periodic_fbm_repeats_far_from_the_origin() {
-    check_periodic(Dim::Two, "fbm(p, 3, period)", &[4.0, 3.0], Shifts::Far, 56);
-    check_periodic(
-        Dim::Three,
-        "fbm(p, 3, period)",
-        &[3.0, 2.0, 4.0],
-        Shifts::Far,
-        57,
-    );
+    for shifts in [Shifts::Far, Shifts::Thousand] {
+        check_periodic(Dim::Two, "fbm(p, 3, period)", &[4.0, 3.0], shifts, 56);
+        check_periodic(
+            Dim::Three,
+            "fbm(p, 3, period)",
+            &[3.0, 2.0, 4.0],
+            shifts,
+            57,
+        );
+    }
 }
 
 /// `tile(p, period)` is periodic too (its value; it jumps at the seams).
