@@ -1,7 +1,8 @@
 //! Every shipped `.bump` program (`examples/` and `tests/shaders/ok/`)
 //! through the public API: compiled, lowered to every target, round-tripped
 //! through naga, and run on a Vulkan adapter against the interpreter with
-//! params moved off their defaults.
+//! params moved off their defaults (the IEEE corner-case programs at every
+//! value of their `pick` param, compared exactly in kind).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod wgsl_support;
@@ -15,7 +16,7 @@ use wrinkle_compiler::back::wgsl::Options;
 use wrinkle_compiler::ir::{ConstValue, Module, ParamValues, Type};
 
 /// Every `.bump` file meant to compile, with its name.
-fn programs() -> Vec<(String, String)> {
+fn all_programs() -> Vec<(String, String)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut files: Vec<PathBuf> = Vec::new();
     for dir in ["examples", "tests/shaders/ok"] {
@@ -39,15 +40,6 @@ fn programs() -> Vec<(String, String)> {
             let name = path.file_name().unwrap().to_string_lossy().into_owned();
             (name, std::fs::read_to_string(path).unwrap())
         })
-        .filter(|(name, source)| {
-            // A program whose constants fold to NaN or inf cannot be WGSL yet:
-            // WGSL rejects non-finite constant expressions. Skipped visibly.
-            let skip = source.lines().find(|l| l.starts_with("// wgsl: skip"));
-            if let Some(reason) = skip {
-                eprintln!("SKIPPED {name}: {reason}");
-            }
-            skip.is_none()
-        })
         .collect()
 }
 
@@ -59,7 +51,7 @@ fn compile(name: &str, source: &str) -> Module {
 
 #[test]
 fn every_program_compiles_to_every_target() {
-    for (name, source) in programs() {
+    for (name, source) in all_programs() {
         let module = compile(&name, &source);
         for opts in [
             Options {
@@ -126,7 +118,10 @@ fn every_program_matches_the_interpreter_on_the_gpu() {
         })
         .collect();
     let mut report = Vec::new();
-    for (name, source) in programs() {
+    let programs = all_programs()
+        .into_iter()
+        .filter(|(name, _)| !IEEE_PROGRAMS.contains(&name.as_str()));
+    for (name, source) in programs {
         let module = compile(&name, &source);
         let params = non_default(&module);
         let opts = Options::default();
@@ -197,4 +192,88 @@ fn every_program_matches_the_interpreter_on_the_gpu() {
         );
     }
     eprintln!("{}", report.join("\n"));
+}
+
+/// The programs about IEEE corner cases, compared pick by pick in
+/// [`ieee_corner_cases_match_the_interpreter_on_the_gpu`] instead of at one
+/// non-default pick.
+const IEEE_PROGRAMS: [&str; 3] = ["nonfinite.bump", "signed_zero.bump", "conversions.bump"];
+
+/// Where lavapipe computes a different height than IEEE arithmetic in
+/// program order, as Vulkan allows without the SignedZeroInfNanPreserve
+/// execution mode (naga does not request it) and docs/language.md says:
+/// `0.0 - x` is folded to `-x` and `x + 0.0` to `x` (so +0 becomes -0,
+/// seen here through `1/x`), and a sum of large cancelling terms is
+/// reassociated (`float(big) - 16777216.0 + float(big + 2) - 16777218.0`
+/// gives 4, not 2). Only the height (probe values 0 and 1) may differ there,
+/// and every such difference is printed; the derivatives must still match.
+const GPU_REASSOCIATES: [(&str, i32); 3] = [
+    ("signed_zero.bump", 0),
+    ("signed_zero.bump", 1),
+    ("conversions.bump", 3),
+];
+
+/// The programs about IEEE corner cases, every `pick` of each: constants
+/// that evaluate to NaN or ±inf (which WGSL cannot fold, so the back end
+/// computes them at run time), signed zeros, and conversions of NaN. Every
+/// probe value must match the interpreter in kind: NaN for NaN, the same
+/// infinity, the same sign of a zero, finite values within SPEC's tolerance.
+#[test]
+fn ieee_corner_cases_match_the_interpreter_on_the_gpu() {
+    let Some(gpu) = gpu("ieee_corner_cases_match_the_interpreter_on_the_gpu") else {
+        return;
+    };
+    let points = [
+        [0.3137f32, 0.7261],
+        [0.8213, 0.2119],
+        [-0.4411, 1.6127],
+        [0.0, -0.0],
+    ];
+    let sources: Vec<(String, String)> = all_programs()
+        .into_iter()
+        .filter(|(name, _)| IEEE_PROGRAMS.contains(&name.as_str()))
+        .collect();
+    assert_eq!(sources.len(), IEEE_PROGRAMS.len(), "IEEE programs missing");
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for (name, source) in &sources {
+        let module = compile(name, source);
+        let pick = module
+            .params
+            .iter()
+            .position(|p| p.name == "pick")
+            .unwrap_or_else(|| panic!("{name} has no `pick` param"));
+        let (lo, hi) = module.params[pick].range.unwrap();
+        for k in lo as i32..=hi as i32 {
+            let mut params = ParamValues::defaults(&module);
+            params.values[pick] = ConstValue::Int(k);
+            let results = run_probe(&gpu, &module, &Options::default(), &params, &points);
+            let deviates = GPU_REASSOCIATES.contains(&(name.as_str(), k));
+            for (point, got) in points.iter().zip(&results) {
+                let i = interpret_all(&module, &params, point[0], point[1]);
+                let n = blinn_reference(PROBE_N, PROBE_DPDU, PROBE_DPDV, i[2], i[3]);
+                let want = [i[0], i[1], i[2], i[3], i[4], i[5], i[6], n[0], n[1], n[2]];
+                for (c, (&g, &w)) in got.iter().zip(&want).enumerate() {
+                    let same_zero =
+                        !(g == 0.0 && w == 0.0) || g.is_sign_negative() == w.is_sign_negative();
+                    let agrees = close(g, w) && same_zero;
+                    let message = format!(
+                        "{name} pick={k} value {c} at {point:?}: GPU {g:?}, interpreter {w:?}"
+                    );
+                    if deviates && c < 2 {
+                        if !agrees {
+                            eprintln!("known lavapipe deviation: {message}");
+                        }
+                        continue;
+                    }
+                    checked += 1;
+                    if !agrees {
+                        failures.push(message);
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("IEEE corner cases: {checked} values compared exactly in kind");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -97,6 +97,9 @@ pub(super) struct FnBuilder<'t> {
     /// Enclosing blocks, innermost last.
     outer: Vec<Block>,
     literals: HashMap<LiteralKey, Expr>,
+    /// Pointer to the `u32` local holding the bits of each non-finite
+    /// float constant (see [`FnBuilder::literal`]).
+    nonfinite_bits: HashMap<u32, Expr>,
     /// How deeply each expression would nest when a writer inlines it
     /// (0 for those written as a name: pre-emitted, loads, named).
     inline_depth: Vec<usize>,
@@ -131,6 +134,7 @@ impl<'t> FnBuilder<'t> {
             current: Block::new(),
             outer: Vec::new(),
             literals: HashMap::new(),
+            nonfinite_bits: HashMap::new(),
             inline_depth: Vec::new(),
             span: Span::UNDEFINED,
         }
@@ -235,9 +239,31 @@ impl<'t> FnBuilder<'t> {
     pub fn literal(&mut self, literal: Literal) -> Expr {
         let key = match literal {
             Literal::F32(x) if !x.is_finite() => {
-                // naga rejects non-finite literals; build the value from its bits.
-                let bits = self.literal(Literal::U32(x.to_bits()));
-                return self.bitcast(bits, ScalarKind::Float);
+                // WGSL has no NaN/inf literals, and a constant expression
+                // that evaluates to one (`0f / 0f`, even
+                // `bitcast<f32>(0x7fc00000u)`) is a shader-creation error.
+                // So the value is made at run time: the bits of the
+                // constant live in a function-local `var` (not a constant
+                // expression), loaded and bitcast where it is used.
+                let bits = x.to_bits();
+                let pointer = match self.nonfinite_bits.get(&bits) {
+                    Some(&pointer) => pointer,
+                    None => {
+                        let init = self.literal(Literal::U32(bits));
+                        let name = if x.is_nan() {
+                            "nan_bits"
+                        } else if x > 0.0 {
+                            "infinity_bits"
+                        } else {
+                            "minus_infinity_bits"
+                        };
+                        let pointer = self.local_with_init(name, self.types.u32, Some(init));
+                        self.nonfinite_bits.insert(bits, pointer);
+                        pointer
+                    }
+                };
+                let loaded = self.load(pointer);
+                return self.bitcast(loaded, ScalarKind::Float);
             }
             Literal::F32(x) => Some(LiteralKey::F32(x.to_bits())),
             Literal::I32(x) => Some(LiteralKey::I32(x)),
@@ -486,14 +512,32 @@ impl<'t> FnBuilder<'t> {
     /// Appends a local variable (uninitialised: naga zero-initialises it) and
     /// returns the pointer to it.
     pub fn local(&mut self, name: &str, ty: Handle<Type>) -> Expr {
+        self.local_with_init(name, ty, None)
+    }
+
+    /// A local variable initialised with `init` (a literal: naga requires a
+    /// constant initialiser); the pointer to it.
+    fn local_with_init(&mut self, name: &str, ty: Handle<Type>, init: Option<Expr>) -> Expr {
         let variable = self.func.local_variables.append(
             naga::LocalVariable {
                 name: Some(name.to_string()),
                 ty,
-                init: None,
+                init,
             },
             self.span,
         );
         self.append(Expression::LocalVariable(variable))
+    }
+
+    /// `value` laundered through a local variable of type `ty`: the same
+    /// value, but no longer a WGSL constant expression, so nothing computed
+    /// from it is folded (and rejected) at shader creation. Used where an
+    /// operation's operands are all constants: the IR optimiser folds every
+    /// such operation with a finite result, so what is left evaluates to NaN
+    /// or an infinity, which WGSL refuses to fold.
+    pub fn opaque(&mut self, value: Expr, ty: Handle<Type>) -> Expr {
+        let pointer = self.local("opaque", ty);
+        self.store(pointer, value);
+        self.load(pointer)
     }
 }

@@ -70,6 +70,8 @@ pub(super) fn lower_function(
         globals,
         function,
         values: vec![None; function.exprs.len()],
+        constant: vec![false; function.exprs.len()],
+        laundered: Vec::new(),
         locals,
         args,
     };
@@ -96,6 +98,12 @@ struct Lowerer<'a, 't> {
     function: &'a ir::Function,
     /// The naga value of each IR expression, once evaluated.
     values: Vec<Option<Expr>>,
+    /// Whether each IR expression is a WGSL constant expression: a finite
+    /// literal, or splats, composes and swizzles of them.
+    constant: Vec<bool>,
+    /// Run-time copies of the operands of the operation being lowered, when
+    /// they are all constant (see [`FnBuilder::opaque`]).
+    laundered: Vec<(ir::ExprId, Expr)>,
     /// Pointer to each IR local.
     locals: Vec<Expr>,
     /// `u` and `v`.
@@ -110,6 +118,9 @@ impl Lowerer<'_, '_> {
     }
 
     fn value(&self, id: ir::ExprId) -> Result<Expr, WgslError> {
+        if let Some(&(_, copy)) = self.laundered.iter().find(|(operand, _)| *operand == id) {
+            return Ok(copy);
+        }
         self.values
             .get(id.index())
             .copied()
@@ -279,7 +290,40 @@ impl Lowerer<'_, '_> {
             return Err(self.malformed(format!("expression {} evaluated twice", id.0)));
         }
         self.b.span = span_of(expr.span);
-        let value = self.expr(expr)?;
+        let operands = crate::proc::operands(&expr.kind);
+        let all_constant = !operands.is_empty()
+            && operands
+                .iter()
+                .all(|o| self.constant.get(o.index()).copied().unwrap_or(false));
+        let structural = matches!(
+            expr.kind,
+            ExprKind::Splat(_)
+                | ExprKind::Compose(_)
+                | ExprKind::Extract(..)
+                | ExprKind::Swizzle(..)
+        );
+        let is_constant = match &expr.kind {
+            ExprKind::Literal(ir::Literal::Float(x)) => x.is_finite(),
+            ExprKind::Literal(_) => true,
+            _ => structural && all_constant,
+        };
+        if all_constant && !structural {
+            // An operation on constants only: WGSL would fold it at shader
+            // creation, and reject it, since the optimiser leaves such an
+            // operation only when its value is NaN or infinite.
+            for &operand in &operands {
+                let value = self.value(operand)?;
+                let ty = self.b.types.of(function.ty(operand));
+                let copy = self.b.opaque(value, ty);
+                self.laundered.push((operand, copy));
+            }
+        }
+        let value = self.expr(expr);
+        self.laundered.clear();
+        let value = value?;
+        if let Some(slot) = self.constant.get_mut(id.index()) {
+            *slot = is_constant;
+        }
         if let Some(name) = &expr.name {
             self.b.name(value, name);
         }
