@@ -41,6 +41,34 @@ pub struct Compiled {
     pub sources: SourceMap,
 }
 
+impl Compiled {
+    /// The WGSL module of this program (see [`back::wgsl::write_wgsl`]).
+    ///
+    /// ```
+    /// let compiled = wrinkle_compiler::compile(
+    ///     "fn height(u: float, v: float) -> float { return u * v; }",
+    ///     "product.bump",
+    /// )
+    /// .unwrap();
+    /// let wgsl = compiled.to_wgsl(&Default::default()).unwrap();
+    /// assert!(wgsl.contains("fn height(uv: vec2<f32>) -> f32"));
+    /// assert!(wgsl.contains("fn bump_normal("));
+    /// ```
+    pub fn to_wgsl(&self, opts: &back::wgsl::Options) -> Result<String, back::wgsl::WgslError> {
+        back::wgsl::write_wgsl(&self.module, opts)
+    }
+
+    /// This program for any naga target: WGSL, GLSL, HLSL and MSL as UTF-8
+    /// text, SPIR-V as little-endian words (see [`back::wgsl::write`]).
+    pub fn to_target(
+        &self,
+        target: back::wgsl::Target,
+        opts: &back::wgsl::Options,
+    ) -> Result<Vec<u8>, back::wgsl::WgslError> {
+        back::wgsl::write(&self.module, target, opts)
+    }
+}
+
 /// Compilation failed: the diagnostics, and the files they point into.
 #[derive(Clone, Debug)]
 pub struct CompileError {

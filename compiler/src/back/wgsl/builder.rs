@@ -100,6 +100,8 @@ pub(super) struct FnBuilder<'t> {
     /// Pointer to the `u32` local holding the bits of each non-finite
     /// float constant (see [`FnBuilder::literal`]).
     nonfinite_bits: HashMap<u32, Expr>,
+    /// The local variable of each type that [`FnBuilder::opaque`] uses.
+    opaque_locals: HashMap<Handle<Type>, Expr>,
     /// How deeply each expression would nest when a writer inlines it
     /// (0 for those written as a name: pre-emitted, loads, named).
     inline_depth: Vec<usize>,
@@ -135,6 +137,7 @@ impl<'t> FnBuilder<'t> {
             outer: Vec::new(),
             literals: HashMap::new(),
             nonfinite_bits: HashMap::new(),
+            opaque_locals: HashMap::new(),
             inline_depth: Vec::new(),
             span: Span::UNDEFINED,
         }
@@ -535,8 +538,18 @@ impl<'t> FnBuilder<'t> {
     /// operation's operands are all constants: the IR optimiser folds every
     /// such operation with a finite result, so what is left evaluates to NaN
     /// or an infinity, which WGSL refuses to fold.
+    /// One variable per type serves every use: a `Load` is evaluated where
+    /// it is emitted, and every writer binds it to a `let` there, before the
+    /// next store.
     pub fn opaque(&mut self, value: Expr, ty: Handle<Type>) -> Expr {
-        let pointer = self.local("opaque", ty);
+        let pointer = match self.opaque_locals.get(&ty) {
+            Some(&pointer) => pointer,
+            None => {
+                let pointer = self.local("opaque", ty);
+                self.opaque_locals.insert(ty, pointer);
+                pointer
+            }
+        };
         self.store(pointer, value);
         self.load(pointer)
     }

@@ -572,8 +572,54 @@ fn write_error(target: Target) -> impl Fn(&dyn std::error::Error) -> WgslError {
     }
 }
 
+/// The WGSL text of a compiled program: built as a `naga::Module`,
+/// validated with every flag, written by naga's WGSL back end, with the
+/// [`header`] comment first. What it exports, and where the params uniform
+/// and the bake kernel's buffers are bound, is described in the module docs
+/// and in the header; `opts` sets the name prefix, the `@group`/`@binding`
+/// and whether the bake kernel is included. Same as [`write`] with
+/// [`Target::Wgsl`].
+///
+/// ```
+/// use wrinkle_compiler::back::wgsl::{self, Options};
+///
+/// let compiled = wrinkle_compiler::compile(
+///     "param amp: float = 0.1;\n\
+///      fn height(u: float, v: float) -> float { return amp * u * v; }",
+///     "product.bump",
+/// )
+/// .unwrap();
+/// let opts = Options { prefix: "product_".into(), group: 1, ..Options::default() };
+/// let text = wgsl::write_wgsl(&compiled.module, &opts).unwrap();
+/// assert!(text.contains("fn product_height_grad(uv: vec2<f32>) -> vec3<f32>"));
+/// assert!(text.contains("@group(1) @binding(0)"));
+/// // The output is valid WGSL for naga's front end too.
+/// naga::front::wgsl::parse_str(&text).unwrap();
+/// ```
+pub fn write_wgsl(module: &ir::Module, opts: &Options) -> Result<String, WgslError> {
+    let bytes = write(module, Target::Wgsl, opts)?;
+    String::from_utf8(bytes).map_err(|e| WgslError::Internal {
+        message: format!("the WGSL writer produced invalid UTF-8: {e}"),
+    })
+}
+
 /// Builds, validates and writes `module` for `target`. Text targets are
 /// UTF-8 with the [`header`] comment first; SPIR-V is little-endian words.
+/// GLSL and SPIR-V always include the bake kernel (see the module docs).
+///
+/// ```
+/// use wrinkle_compiler::back::wgsl::{self, Options, Target};
+///
+/// let compiled = wrinkle_compiler::compile(
+///     "fn height(u: float, v: float) -> float { return sin(u) * v; }",
+///     "wave.bump",
+/// )
+/// .unwrap();
+/// let glsl = wgsl::write(&compiled.module, Target::Glsl, &Options::default()).unwrap();
+/// assert!(String::from_utf8(glsl).unwrap().contains("#version 450"));
+/// let spirv = wgsl::write(&compiled.module, Target::Spv, &Options::default()).unwrap();
+/// assert_eq!(spirv[..4], 0x0723_0203u32.to_le_bytes());
+/// ```
 pub fn write(module: &ir::Module, target: Target, opts: &Options) -> Result<Vec<u8>, WgslError> {
     let mut opts = opts.clone();
     if target.needs_entry_point() {
