@@ -43,6 +43,14 @@
 //! prefixed like the exports). Drivers may fuse `a*b + c`, so results differ
 //! from the interpreter by rounding, amplified where a program is
 //! ill-conditioned (cancelling sums, domain warping).
+//!
+//! WGSL has no NaN or infinity literals, and a constant expression that
+//! evaluates to one is a shader-creation error, so such values are computed
+//! at run time: a non-finite constant is the `bitcast<f32>` of its bits
+//! loaded from a function-local `var`, and an operation whose operands are
+//! all constants (the optimiser leaves one only when its value is not
+//! finite) reads them through a local `var` first. Drivers need not keep
+//! the sign of a zero (see docs/language.md).
 
 mod builder;
 mod check;
