@@ -535,3 +535,19 @@ fn long_flat_expressions_do_not_overflow_the_stack() {
     let text = check_all_targets(&module, &Options::default());
     assert!(text.contains("let chain"), "deep chains are broken up");
 }
+
+/// Builtins whose WGSL lowering combines two constant operands on their own
+/// (`mix` and `smoothstep`: `y - x`; `fma`: `x * y`) must not leave a
+/// constant subexpression that overflows to infinity: WGSL would reject it.
+#[test]
+fn constant_operand_pairs_that_overflow_are_computed_at_run_time() {
+    let source = "fn height(u: float, v: float) -> float {
+        return smoothstep(-3.0e38, 3.0e38, u) + mix(-3.0e38, 3.0e38, v)
+            + fma(1.0e30, 1.0e30, u) + mix(vec2(1.0, -3.0e38), vec2(2.0, 3.0e38), u).x;
+    }";
+    let module = wrinkle_compiler::compile(source, "overflow.bump")
+        .unwrap_or_else(|e| panic!("{}", e.render()))
+        .module;
+    let text = check_all_targets(&module, &Options::default());
+    assert!(text.contains("opaque"), "{text}");
+}

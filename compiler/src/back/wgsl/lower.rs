@@ -71,6 +71,7 @@ pub(super) fn lower_function(
         function,
         values: vec![None; function.exprs.len()],
         constant: vec![false; function.exprs.len()],
+        float_constants: vec![None; function.exprs.len()],
         laundered: Vec::new(),
         locals,
         args,
@@ -101,6 +102,8 @@ struct Lowerer<'a, 't> {
     /// Whether each IR expression is a WGSL constant expression: a finite
     /// literal, or splats, composes and swizzles of them.
     constant: Vec<bool>,
+    /// The components of each constant float expression.
+    float_constants: Vec<Option<Vec<f32>>>,
     /// Run-time copies of the operands of the operation being lowered, when
     /// they are all constant (see [`FnBuilder::opaque`]).
     laundered: Vec<(ir::ExprId, Expr)>,
@@ -307,11 +310,16 @@ impl Lowerer<'_, '_> {
             ExprKind::Literal(_) => true,
             _ => structural && all_constant,
         };
-        if all_constant && !structural {
+        if (all_constant && !structural) || self.folds_to_nonfinite(&expr.kind) {
             // An operation on constants only: WGSL would fold it at shader
             // creation, and reject it, since the optimiser leaves such an
-            // operation only when its value is NaN or infinite.
+            // operation only when its value is NaN or infinite. Or a builtin
+            // whose lowering combines two constant operands on their own
+            // into a non-finite constant (see `folds_to_nonfinite`).
             for &operand in &operands {
+                if !self.constant.get(operand.index()).copied().unwrap_or(false) {
+                    continue;
+                }
                 let value = self.value(operand)?;
                 let ty = self.b.types.of(function.ty(operand));
                 let copy = self.b.opaque(value, ty);
@@ -324,6 +332,14 @@ impl Lowerer<'_, '_> {
         if let Some(slot) = self.constant.get_mut(id.index()) {
             *slot = is_constant;
         }
+        let float_constant = if is_constant {
+            self.float_constant_of(&expr.kind)
+        } else {
+            None
+        };
+        if let Some(slot) = self.float_constants.get_mut(id.index()) {
+            *slot = float_constant;
+        }
         if let Some(name) = &expr.name {
             self.b.name(value, name);
         }
@@ -331,6 +347,58 @@ impl Lowerer<'_, '_> {
             *slot = Some(value);
         }
         Ok(())
+    }
+
+    /// The components of a constant float expression of this kind, from
+    /// its operands' (None for anything else).
+    fn float_constant_of(&self, kind: &ExprKind) -> Option<Vec<f32>> {
+        let of = |id: ir::ExprId| self.float_constants.get(id.index()).cloned().flatten();
+        match kind {
+            ExprKind::Literal(ir::Literal::Float(x)) => Some(vec![*x]),
+            ExprKind::Splat(scalar) => {
+                let x = *of(*scalar)?.first()?;
+                Some(vec![x; 4])
+            }
+            ExprKind::Compose(components) => components
+                .iter()
+                .map(|&c| of(c).and_then(|v| v.first().copied()))
+                .collect(),
+            ExprKind::Extract(vector, component) => {
+                Some(vec![*of(*vector)?.get(usize::from(*component))?])
+            }
+            ExprKind::Swizzle(vector, components) => {
+                let v = of(*vector)?;
+                components
+                    .iter()
+                    .map(|&c| v.get(usize::from(c)).copied())
+                    .collect()
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether lowering this builtin combines its first two operands, both
+    /// constants, into a non-finite constant subexpression: `mix` and
+    /// `smoothstep` compute `y - x`, `fma` computes `x * y`, on their own
+    /// (`mix(-3e38, 3e38, t)`). The other builtins only compare constant
+    /// operands, or are all-constant (handled by the caller).
+    fn folds_to_nonfinite(&self, kind: &ExprKind) -> bool {
+        let ExprKind::Builtin(builtin, args) = kind else {
+            return false;
+        };
+        let combine: fn(f32, f32) -> f32 = match builtin {
+            Builtin::Mix | Builtin::Smoothstep => |x, y| y - x,
+            Builtin::Fma => |x, y| x * y,
+            _ => return false,
+        };
+        let (Some(x), Some(y)) = (args.first(), args.get(1)) else {
+            return false;
+        };
+        let of = |id: &ir::ExprId| self.float_constants.get(id.index()).cloned().flatten();
+        match (of(x), of(y)) {
+            (Some(x), Some(y)) => x.iter().zip(&y).any(|(&a, &b)| !combine(a, b).is_finite()),
+            _ => false,
+        }
     }
 
     fn expr(&mut self, expr: &ir::Expr) -> Result<Expr, WgslError> {
