@@ -49,8 +49,9 @@
 //! at run time: a non-finite constant is the `bitcast<f32>` of its bits
 //! loaded from a function-local `var`, and an operation whose operands are
 //! all constants (the optimiser leaves one only when its value is not
-//! finite) reads them through a local `var` first. Drivers need not keep
-//! the sign of a zero (see docs/language.md).
+//! finite) reads them through a local `var` first, as do `mix`, `smoothstep`
+//! and `fma` whose two constant operands combine to an infinity. Drivers
+//! need not keep the sign of a zero (see docs/language.md).
 
 mod builder;
 mod check;
