@@ -165,28 +165,30 @@ fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
 
 fn cases() -> Vec<Case> {
     use Builtin as F;
+    // Correctly rounded up to the f64 kernels' own error (~1e-5 ulp).
+    const CR: f64 = 0.5001;
     let mut cs = vec![
-        case(F::Sin, -64.0, 64.0, 4.0, 2f64.powi(-26)),
-        case(F::Cos, -64.0, 64.0, 4.0, 2f64.powi(-26)),
-        case(F::Sin, -1e4, 1e4, 4.0, 1.5e-7),
-        case(F::Cos, -1e4, 1e4, 4.0, 1.5e-7),
-        case(F::Sin, -1e6, 1e6, 4.0, 1.5e-7),
-        case(F::Cos, -1e6, 1e6, 4.0, 1.5e-7),
-        case(F::Sin, -1e-3, 1e-3, 4.0, 0.0),
+        case(F::Sin, -64.0, 64.0, CR, 2f64.powi(-26)),
+        case(F::Cos, -64.0, 64.0, CR, 2f64.powi(-26)),
+        case(F::Sin, -1e4, 1e4, CR, 1.5e-7),
+        case(F::Cos, -1e4, 1e4, CR, 1.5e-7),
+        case(F::Sin, -1e6, 1e6, CR, 1.5e-7),
+        case(F::Cos, -1e6, 1e6, CR, 1.5e-7),
+        case(F::Sin, -1e-3, 1e-3, CR, 0.0),
         case(F::Tan, -64.0, 64.0, 4.0, 1e-7),
         case(F::Tan, -1e-3, 1e-3, 4.0, 0.0),
         case(F::Asin, -1.0, 1.0, 4.0, 0.0),
         case(F::Acos, -1.0, 1.0, 4.0, 0.0),
         case(F::Atan, -100.0, 100.0, 4.0, 0.0),
         case(F::Atan, -1e-3, 1e-3, 4.0, 0.0),
-        case(F::Exp, -103.0, 88.7, 4.0, 0.0),
-        case(F::Exp, -1.0, 1.0, 4.0, 0.0),
-        case(F::Exp2, -149.0, 127.9, 4.0, 0.0),
-        case(F::Log, 1e-38, 1e3, 4.0, 0.0),
-        case(F::Log, 0.5, 2.0, 4.0, 0.0),
-        case(F::Log, 1e-44, 1e-38, 4.0, 0.0),
-        case(F::Log2, 1e-6, 1e6, 4.0, 0.0),
-        case(F::Log2, 0.5, 2.0, 4.0, 0.0),
+        case(F::Exp, -103.0, 88.7, CR, 0.0),
+        case(F::Exp, -1.0, 1.0, CR, 0.0),
+        case(F::Exp2, -149.0, 127.9, CR, 0.0),
+        case(F::Log, 1e-38, 1e3, CR, 0.0),
+        case(F::Log, 0.5, 2.0, CR, 0.0),
+        case(F::Log, 1e-44, 1e-38, CR, 0.0),
+        case(F::Log2, 1e-6, 1e6, CR, 0.0),
+        case(F::Log2, 0.5, 2.0, CR, 0.0),
         case(F::Sinh, -89.0, 89.0, 4.0, 0.0),
         case(F::Sinh, -1.5, 1.5, 4.0, 0.0),
         case(F::Cosh, -89.0, 89.0, 4.0, 0.0),
@@ -199,11 +201,11 @@ fn cases() -> Vec<Case> {
     });
     cs.push(Case {
         second: Some((-30.0, 30.0)),
-        ..case(F::Pow, 0.0, 20.0, 4.0, 0.0)
+        ..case(F::Pow, 0.0, 20.0, CR, 0.0)
     });
     cs.push(Case {
         second: Some((-3.0, 3.0)),
-        ..case(F::Pow, -50.0, 50.0, 4.0, 0.0)
+        ..case(F::Pow, -50.0, 50.0, CR, 0.0)
     });
     cs
 }
@@ -221,5 +223,71 @@ fn transcendentals_within_ulp_bounds() {
                 c.abs
             );
         }
+    }
+}
+
+/// How often each transcendental is bit-identical to the interpreter (Rust's
+/// `f32` methods, i.e. the platform libm), over random arguments; and SPEC §9
+/// agreement for all of them.
+#[test]
+fn agreement_with_the_interpreter() {
+    use wrinkle_compiler::interp::{Interpreter, Value};
+    let cases: [(Builtin, f32, f32); 15] = [
+        (Builtin::Sin, -10.0, 10.0),
+        (Builtin::Cos, -10.0, 10.0),
+        (Builtin::Tan, -1.5, 1.5),
+        (Builtin::Asin, -1.0, 1.0),
+        (Builtin::Acos, -1.0, 1.0),
+        (Builtin::Atan, -10.0, 10.0),
+        (Builtin::Atan2, -10.0, 10.0),
+        (Builtin::Exp, -20.0, 20.0),
+        (Builtin::Exp2, -20.0, 20.0),
+        (Builtin::Log, 0.0, 100.0),
+        (Builtin::Log2, 0.0, 100.0),
+        (Builtin::Pow, 0.0, 10.0),
+        (Builtin::Sinh, -5.0, 5.0),
+        (Builtin::Cosh, -5.0, 5.0),
+        (Builtin::Tanh, -5.0, 5.0),
+    ];
+    let mut rng = jit_support::Rng::new(5);
+    for (b, lo, hi) in cases {
+        let jit = shader(b, true);
+        let n = 20_000;
+        let u: Vec<f32> = (0..n).map(|_| rng.range(lo, hi)).collect();
+        let v: Vec<f32> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
+        let mut out = vec![0.0; n];
+        jit.eval_height(&ParamValues { values: vec![] }, &u, &v, &mut out)
+            .unwrap();
+        let mut f = FnBuilder::entry("height", Type::Float);
+        let x = f.u();
+        let y = f.v();
+        let args = if b.arity() == 2 { vec![x, y] } else { vec![x] };
+        let r = f.call(b, &args);
+        let function = f.finish(r);
+        let mut it = Interpreter::new(&function, &ParamValues { values: vec![] }).unwrap();
+        let mut same = 0;
+        for i in 0..n {
+            let want = it
+                .eval(&[Value::Float(u[i]), Value::Float(v[i])])
+                .unwrap()
+                .components()[0];
+            assert!(
+                jit_support::close(out[i], want),
+                "{}({}, {}): jit {:e}, interpreter {:e}",
+                b.name(),
+                u[i],
+                v[i],
+                out[i],
+                want
+            );
+            if out[i].to_bits() == want.to_bits() {
+                same += 1;
+            }
+        }
+        eprintln!(
+            "{:>6}: {:.2}% bit-identical to the interpreter",
+            b.name(),
+            100.0 * same as f64 / n as f64
+        );
     }
 }

@@ -1,20 +1,23 @@
 //! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
 //!
-//! Most kernels are the classic Cephes single-precision ones (Moshier; the
-//! coefficients below are Cephes' published values, written in their
-//! shortest f32 form): Cody–Waite range reduction followed by a short
-//! minimax polynomial, with lanes combined by masks instead of branches.
-//! Two need more than f32: `pow` forms `y·log2|x|` in `f64x2` halves, and
-//! `sin`/`cos` run entirely in `f64x2` and round once, because every noise
-//! gradient is `(cos a, sin a)` and domain-warped noise amplifies any ulp
-//! difference from the interpreter's libm. Special values (±0, ±inf, NaN,
-//! out-of-domain) follow C / Rust `f32` semantics, checked lane by lane with
-//! compare + select.
+//! The functions that dominate procedural shaders (`sin cos exp exp2 log
+//! log2 pow`) are computed in `f64x2` halves and rounded once to f32, so they
+//! are correctly rounded in all but a vanishing fraction of cases, as glibc's
+//! versions of these are. That matters more than it seems: every noise
+//! gradient is `(cos a, sin a)`, and domain-warped noise or sums with
+//! cancellation amplify a single last-ulp difference from the interpreter's
+//! libm beyond the SPEC §9 tolerance. The rest (`tan asin acos atan atan2
+//! sinh cosh tanh`) are the classic Cephes single-precision kernels
+//! (Moshier; coefficients are Cephes' published values in their shortest f32
+//! form): Cody–Waite range reduction and a short minimax polynomial. Lanes
+//! are combined by masks instead of branches. Special values (±0, ±inf,
+//! NaN, out-of-domain) follow C / Rust `f32` semantics, checked lane by lane
+//! with compare + select.
 //!
-//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`):
-//! `sin`/`cos` ≤ 0.5 ulp (exact reduction for |x| < 2^32), the rest ≤ 2.5 ulp
-//! (`atan2` ≤ 3.1); `tan` reduces exactly for |x| < ~1.6e6 (multiples of
-//! π/2 split into 4-bit f32 pieces so `k·piece` is exact).
+//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): the
+//! f64-based functions ≤ 0.5 ulp; the Cephes ones ≤ 2.5 ulp (`atan2` ≤ 3.1).
+//! `sin`/`cos` reduce exactly for |x| < 2^32, `tan` for |x| < ~1.6e6
+//! (multiples of π/2 split into 4-bit f32 pieces so `k·piece` is exact).
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{InstBuilder, Value, types};
@@ -26,7 +29,6 @@ const FRAC_PI_2: f32 = std::f32::consts::FRAC_PI_2;
 const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
 const PI: f32 = std::f32::consts::PI;
 const LOG2_E: f32 = std::f32::consts::LOG2_E;
-const LN_2: f32 = std::f32::consts::LN_2;
 const SQRT_2: f32 = std::f32::consts::SQRT_2;
 
 /// π/2 as a sum of f32 pieces: five of at most 4 significant bits (so `k·p`
@@ -45,6 +47,20 @@ const PIO2_PIECES: [u32; 6] = [
 const LN2_HI: f32 = f32::from_bits(0x3f31_8000);
 const LN2_LO: f32 = -2.1219444e-4;
 
+/// 2^r on [-½, ½] in f64, highest degree first: a degree-8 Chebyshev fit,
+/// relative error 8e-13.
+const EXP2_COEFFS_WIDE: [f64; 9] = [
+    1.3255224878668817e-6,
+    1.5310079402249296e-5,
+    1.5403455852453838e-4,
+    0.0013333450568000645,
+    0.009618129159402558,
+    0.05550410941205933,
+    0.2402265069581299,
+    0.6931471805459335,
+    1.0,
+];
+
 /// π/2 in f64 pieces of 20 significant bits (so `n·piece` is exact for
 /// |n| < 2^33) and a full-precision tail.
 const PIO2_PIECES_WIDE: [u64; 3] = [
@@ -54,14 +70,15 @@ const PIO2_PIECES_WIDE: [u64; 3] = [
 ];
 
 /// sin(r) = r + r³·P(r²) on [-π/2, π/2] in f64: a Chebyshev fit of
-/// (sin(√z)/√z - 1)/z on z ∈ [0, π²/4], relative error ≈ 7e-11 (a
-/// thousandth of an f32 ulp, so rounding to f32 is almost always correct).
-const SIN_COEFFS_WIDE: [f64; 5] = [
-    -2.4080190432969638e-8,
-    2.75364635625748e-6,
-    -1.98410865614788e-4,
-    0.008333332768753579,
-    -0.16666666663881236,
+/// (sin(√z)/√z - 1)/z on z ∈ [0, π²/4], relative error ≈ 2e-13 (a few
+/// millionths of an f32 ulp, so rounding to f32 is almost always correct).
+const SIN_COEFFS_WIDE: [f64; 6] = [
+    1.550250902793809e-10,
+    -2.5036745008428295e-8,
+    2.755712317437327e-6,
+    -1.984126870905615e-4,
+    0.008333333330940365,
+    -0.16666666666658467,
 ];
 const TAN_COEFFS: [f32; 6] = [
     0.009385402,
@@ -80,17 +97,6 @@ const EXP_COEFFS: [f32; 6] = [
     0.041665796,
     0.16666666,
     0.5,
-];
-const LOG_COEFFS: [f32; 9] = [
-    0.070376836,
-    -0.1151461,
-    0.11676999,
-    -0.12420141,
-    0.14249323,
-    -0.16668057,
-    0.20000714,
-    -0.24999994,
-    0.3333333,
 ];
 const SINH_COEFFS: [f32; 3] = [2.0372191e-4, 0.008330284, 0.16666716];
 const TANH_COEFFS: [f32; 5] = [
@@ -354,7 +360,9 @@ impl Emit<'_> {
         self.sel_k(below, lo, x)
     }
 
-    pub(super) fn exp(&mut self, x: Value) -> Value {
+    /// e^x in f32 arithmetic (≤ 1 ulp): the building block of sinh, cosh
+    /// and tanh, whose own rounding dominates anyway.
+    fn exp_fast(&mut self, x: Value) -> Value {
         // Beyond these e^x is inf or 0 in f32; clamping keeps k in range.
         let x = self.clamp_keep_nan(x, -104.0, 89.0);
         let y = self.mul_k(x, LOG2_E);
@@ -367,13 +375,58 @@ impl Emit<'_> {
         self.scale_pow2(p, k)
     }
 
+    /// 2^t for an `f64x2` `t` in [-300, 300] (not NaN): `t = k + r` with
+    /// |r| ≤ ½, a degree-8 fit of 2^r (relative error 8e-13), and k added
+    /// straight into the exponent bits (2^±300 is a normal f64). Rounding the
+    /// result to f32 then handles overflow and subnormals correctly.
+    fn exp2_wide(&mut self, t: Value) -> Value {
+        let magic = self.d(6_755_399_441_055_744.0); // 1.5 * 2^52
+        let tm = self.b.ins().fadd(t, magic);
+        let kf = self.b.ins().fsub(tm, magic);
+        let r = self.b.ins().fsub(t, kf);
+        let mut p = self.d(EXP2_COEFFS_WIDE[0]);
+        for &c in &EXP2_COEFFS_WIDE[1..] {
+            let c = self.d(c);
+            p = self.madd(p, r, c);
+        }
+        let tm_bits = self.cast_lanes(types::I64X2, tm);
+        let magic_bits = self.splat_i64(6_755_399_441_055_744.0f64.to_bits() as i64);
+        let k = self.b.ins().isub(tm_bits, magic_bits);
+        let shift = self.scalar_i32(52);
+        let k_exp = self.b.ins().ishl(k, shift);
+        let p_bits = self.cast_lanes(types::I64X2, p);
+        let scaled = self.b.ins().iadd(p_bits, k_exp);
+        self.cast_lanes(F64X2, scaled)
+    }
+
+    /// `f(x)` computed in `f64x2` halves and rounded once to f32.
+    fn wide_map(&mut self, x: Value, f: impl Fn(&mut Self, Value) -> Value) -> Value {
+        let lo = self.promote_half(x, false);
+        let hi = self.promote_half(x, true);
+        let lo = f(self, lo);
+        let hi = f(self, hi);
+        self.demote_pair(lo, hi)
+    }
+
+    /// e^x, correctly rounded in all but a vanishing fraction of cases (like
+    /// glibc's expf): 2^(x·log2 e) with the product in f64.
+    pub(super) fn exp(&mut self, x: Value) -> Value {
+        let xc = self.clamp_keep_nan(x, -110.0, 100.0);
+        let r = self.wide_map(xc, |e, xd| {
+            let log2e = e.d(std::f64::consts::LOG2_E);
+            let t = e.b.ins().fmul(xd, log2e);
+            e.exp2_wide(t)
+        });
+        let nan = self.is_nan(x);
+        self.sel(nan, x, r)
+    }
+
+    /// 2^x, correctly rounded in all but a vanishing fraction of cases.
     pub(super) fn exp2(&mut self, x: Value) -> Value {
-        let x = self.clamp_keep_nan(x, -151.0, 129.0);
-        let (kf, k) = self.round_magic(x);
-        let r = self.sub(x, kf);
-        let r = self.mul_k(r, LN_2);
-        let p = self.exp_kernel(r);
-        self.scale_pow2(p, k)
+        let xc = self.clamp_keep_nan(x, -160.0, 140.0);
+        let r = self.wide_map(xc, |e, xd| e.exp2_wide(xd));
+        let nan = self.is_nan(x);
+        self.sel(nan, x, r)
     }
 
     /// `x = m · 2^e` with `m` in [√½, √2) for positive finite `x`
@@ -403,16 +456,30 @@ impl Emit<'_> {
         (e, m)
     }
 
-    /// `(f, e, z, y)` of Cephes logf: `log(1+f) = f + y - z/2` with `z = f²`.
-    fn log_parts(&mut self, x: Value) -> (Value, Value, Value, Value) {
+    /// ln m in f64 for m in [√½, √2): `2·atanh(s)` with `s = (m-1)/(m+1)`,
+    /// |s| ≤ 0.172, seven series terms (relative error 1.3e-12).
+    fn ln_wide(&mut self, m: Value) -> Value {
+        let one = self.d(1.0);
+        let num = self.b.ins().fsub(m, one);
+        let den = self.b.ins().fadd(m, one);
+        let s = self.b.ins().fdiv(num, den);
+        let s2 = self.b.ins().fmul(s, s);
+        let mut acc = self.d(1.0 / 13.0);
+        for k in [11.0, 9.0, 7.0, 5.0, 3.0, 1.0] {
+            let c = self.d(1.0 / k);
+            acc = self.madd(acc, s2, c);
+        }
+        let two_s = self.b.ins().fadd(s, s);
+        self.b.ins().fmul(two_s, acc)
+    }
+
+    /// `(e, m)` of `frexp(x)` as two pairs of `f64x2` halves.
+    fn frexp_wide(&mut self, x: Value) -> ([Value; 2], [Value; 2]) {
         let (e, m) = self.frexp(x);
-        let f = self.add_k(m, -1.0);
         let ef = self.b.ins().fcvt_from_sint(F32X4, e);
-        let z = self.mul(f, f);
-        let p = self.poly(f, &LOG_COEFFS);
-        let pf = self.mul(p, f);
-        let y = self.mul(pf, z);
-        (f, ef, z, y)
+        let es = [self.promote_half(ef, false), self.promote_half(ef, true)];
+        let ms = [self.promote_half(m, false), self.promote_half(m, true)];
+        (es, ms)
     }
 
     /// log/log2 special values: 0 → -inf, negative → NaN, inf → inf, NaN → NaN.
@@ -427,26 +494,30 @@ impl Emit<'_> {
         self.sel(nan, x, r)
     }
 
+    /// ln x = e·ln 2 + ln m in f64, rounded once (like glibc's logf,
+    /// correctly rounded in all but a vanishing fraction of cases).
     pub(super) fn log(&mut self, x: Value) -> Value {
-        let (f, ef, z, y) = self.log_parts(x);
-        let lo = self.f(LN2_LO);
-        let y = self.madd(ef, lo, y);
-        let half_z = self.mul_k(z, 0.5);
-        let y = self.sub(y, half_z);
-        let r = self.add(f, y);
-        let hi = self.f(LN2_HI);
-        let r = self.madd(ef, hi, r);
+        let (es, ms) = self.frexp_wide(x);
+        let mut halves = [x; 2];
+        for h in 0..2 {
+            let ln_m = self.ln_wide(ms[h]);
+            let ln2 = self.d(std::f64::consts::LN_2);
+            halves[h] = self.madd(es[h], ln2, ln_m);
+        }
+        let r = self.demote_pair(halves[0], halves[1]);
         self.log_specials(x, r)
     }
 
+    /// log2 x = e + ln m · log2 e in f64, rounded once (exact for powers of two).
     pub(super) fn log2(&mut self, x: Value) -> Value {
-        let (f, ef, z, y) = self.log_parts(x);
-        let half_z = self.mul_k(z, 0.5);
-        let y = self.sub(y, half_z);
-        let l = self.add(f, y);
-        // Exact powers of two give f = 0, so the result is exactly e.
-        let l = self.mul_k(l, LOG2_E);
-        let r = self.add(l, ef);
+        let (es, ms) = self.frexp_wide(x);
+        let mut halves = [x; 2];
+        for h in 0..2 {
+            let ln_m = self.ln_wide(ms[h]);
+            let log2e = self.d(std::f64::consts::LOG2_E);
+            halves[h] = self.madd(ln_m, log2e, es[h]);
+        }
+        let r = self.demote_pair(halves[0], halves[1]);
         self.log_specials(x, r)
     }
 
@@ -482,64 +553,32 @@ impl Emit<'_> {
         self.cast_lanes(F32X4, joined)
     }
 
-    /// `t = y·log2(m·2^e)` in f64 for one half, split as `(round(t), t - round(t))`
-    /// after clamping `t` to [-300, 300] (NaN stays NaN).
-    fn pow_exponent_half(&mut self, m: Value, e: Value, y: Value) -> (Value, Value) {
-        let one = self.d(1.0);
-        let num = self.b.ins().fsub(m, one);
-        let den = self.b.ins().fadd(m, one);
-        let s = self.b.ins().fdiv(num, den);
-        let s2 = self.b.ins().fmul(s, s);
-        // ln m = 2s(1 + s²/3 + s⁴/5 + …); |s| ≤ 0.172 so six terms reach 1e-11.
-        let mut acc = self.d(1.0 / 11.0);
-        for k in [9.0, 7.0, 5.0, 3.0, 1.0] {
-            let c = self.d(1.0 / k);
-            let t = self.b.ins().fmul(acc, s2);
-            acc = self.b.ins().fadd(t, c);
-        }
-        let two_s = self.b.ins().fadd(s, s);
-        let ln_m = self.b.ins().fmul(two_s, acc);
-        let log2e = self.d(std::f64::consts::LOG2_E);
-        let l2m = self.b.ins().fmul(ln_m, log2e);
-        let l2 = self.b.ins().fadd(l2m, e);
-        let t = self.b.ins().fmul(y, l2);
-        let hi = self.d(300.0);
-        let above = self.b.ins().fcmp(FloatCC::GreaterThan, t, hi);
-        let t = self.sel(above, hi, t);
-        let lo = self.d(-300.0);
-        let below = self.b.ins().fcmp(FloatCC::LessThan, t, lo);
-        let t = self.sel(below, lo, t);
-        let k = self.b.ins().nearest(t);
-        let r = self.b.ins().fsub(t, k);
-        (k, r)
-    }
-
-    /// C99 `pow` (Rust `f32::powf`).
+    /// C99 `pow` (Rust `f32::powf`): `2^(y·log2|x|)` entirely in f64 and
+    /// rounded once, then the special cases patched in.
     pub(super) fn pow(&mut self, x: Value, y: Value) -> Value {
         let ax = self.fabs(x);
-        let (e, m) = self.frexp(ax);
-        let ef = self.b.ins().fcvt_from_sint(F32X4, e);
-        let mut ks = [x; 2];
-        let mut rs = [x; 2];
-        for (half, high) in [false, true].into_iter().enumerate() {
-            let mh = self.promote_half(m, high);
-            let eh = self.promote_half(ef, high);
-            let yh = self.promote_half(y, high);
-            let (k, r) = self.pow_exponent_half(mh, eh, yh);
-            ks[half] = k;
-            rs[half] = r;
+        let (es, ms) = self.frexp_wide(ax);
+        let ys = [self.promote_half(y, false), self.promote_half(y, true)];
+        let mut halves = [x; 2];
+        for h in 0..2 {
+            let ln_m = self.ln_wide(ms[h]);
+            let log2e = self.d(std::f64::consts::LOG2_E);
+            let l2 = self.madd(ln_m, log2e, es[h]);
+            let t = self.b.ins().fmul(ys[h], l2);
+            // Beyond ±300 the f32 result is inf or 0 anyway. NaN lanes are
+            // patched below; make them harmless here.
+            let hi = self.d(300.0);
+            let above = self.b.ins().fcmp(FloatCC::GreaterThan, t, hi);
+            let t = self.sel(above, hi, t);
+            let lo = self.d(-300.0);
+            let below = self.b.ins().fcmp(FloatCC::LessThan, t, lo);
+            let t = self.sel(below, lo, t);
+            let unordered = self.b.ins().fcmp(FloatCC::Unordered, t, t);
+            let zero = self.d(0.0);
+            let t = self.sel(unordered, zero, t);
+            halves[h] = self.exp2_wide(t);
         }
-        let kf = self.demote_pair(ks[0], ks[1]);
-        let r = self.demote_pair(rs[0], rs[1]);
-        let (_, k) = self.round_magic(kf);
-        let r = self.mul_k(r, LN_2);
-        let p = self.exp_kernel(r);
-        // |k| ≤ 300 overflows/underflows f32 anyway; cap for scale_pow2.
-        let cap_hi = self.i(254);
-        let cap_lo = self.i(-252);
-        let k = self.b.ins().smin(k, cap_hi);
-        let k = self.b.ins().smax(k, cap_lo);
-        let mag = self.scale_pow2(p, k);
+        let mag = self.demote_pair(halves[0], halves[1]);
 
         // Zero and infinite bases by the sign of y.
         let y_pos = self.fcmp_k(FloatCC::GreaterThan, y, 0.0);
@@ -599,7 +638,7 @@ impl Emit<'_> {
         let big = self.fcmp_k(FloatCC::GreaterThan, a, 88.0);
         let shifted = self.add_k(a, -1.0);
         let arg = self.sel(big, shifted, a);
-        let e = self.exp(arg);
+        let e = self.exp_fast(arg);
         let half = self.f(0.5);
         let half_e = self.f(std::f32::consts::E * 0.5);
         let scale = self.sel(big, half_e, half);
@@ -640,7 +679,7 @@ impl Emit<'_> {
         let t_small = self.madd(xz, p, x);
         let t_small = self.keep_zero_sign(t_small, x);
         let two_a = self.add(a, a);
-        let e = self.exp(two_a);
+        let e = self.exp_fast(two_a);
         let ep1 = self.add_k(e, 1.0);
         let two = self.f(2.0);
         let q = self.div(two, ep1);
