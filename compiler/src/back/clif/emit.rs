@@ -39,6 +39,9 @@ pub(super) struct Emit<'a> {
     consts: HashMap<ConstKey, Value>,
     /// The preheader's terminator; constants are inserted just before it.
     const_anchor: Option<Inst>,
+    /// A zero the optimizer cannot see through (see `splat_const`), as i64
+    /// and i32.
+    opaque_zero: Option<(Value, Value)>,
 }
 
 impl<'a> Emit<'a> {
@@ -48,25 +51,64 @@ impl<'a> Emit<'a> {
             features,
             consts: HashMap::new(),
             const_anchor: None,
+            opaque_zero: None,
         }
     }
 
     /// From now on, constants go before `anchor` (a terminator in a block
-    /// that dominates everything emitted later).
-    pub(super) fn set_const_anchor(&mut self, anchor: Inst) {
+    /// that dominates everything emitted later). `n` is the kernel's point
+    /// count (never negative).
+    pub(super) fn set_const_anchor(&mut self, anchor: Inst, n: Value) {
         self.const_anchor = Some(anchor);
+        let mut cursor = FuncCursor::new(self.b.func).at_inst(anchor);
+        let sign = cursor.ins().iconst(types::I64, 63);
+        let z64 = cursor.ins().ushr(n, sign);
+        let z32 = cursor.ins().ireduce(types::I32, z64);
+        self.opaque_zero = Some((z64, z32));
     }
 
+    /// A splatted constant, built once per kernel call in the preheader.
+    ///
+    /// Cranelift's egraph re-places pure values at their uses and hoists an
+    /// argument-less constant only one loop level above its use, which
+    /// drags every computation reading it into the outer loop of a nested
+    /// pair (a perlin warp before voronoi's 3×3 loop would rerun on every
+    /// row). Deriving each constant from a runtime zero (`n >> 63`) gives it
+    /// an argument defined outside all loops, so it and everything computed
+    /// from it stay where the IR evaluates them. f64 constants (read only
+    /// inside the wide transcendental kernels, always together with a lane
+    /// value) stay plain: built the same way, the sin accuracy test failed.
     fn splat_const(&mut self, key: ConstKey) -> Value {
         if let Some(v) = self.consts.get(&key) {
             return *v;
         }
-        let Some(anchor) = self.const_anchor else {
+        let (Some(anchor), Some((z64, z32))) = (self.const_anchor, self.opaque_zero) else {
             // Before the preheader exists constants are emitted in place.
             return self.uncached(key);
         };
         let mut cursor = FuncCursor::new(self.b.func).at_inst(anchor);
-        let value = splat_key(&mut cursor, key);
+        let value = match key {
+            ConstKey::F32(bits) => {
+                let c = cursor.ins().iconst(types::I32, i64::from(bits));
+                let s = cursor.ins().bor(z32, c);
+                let v = cursor.ins().splat(I32X4, s);
+                cursor.ins().bitcast(F32X4, MemFlagsData::new(), v)
+            }
+            ConstKey::I32(c) => {
+                let c = cursor.ins().iconst(types::I32, i64::from(c));
+                let s = cursor.ins().bor(z32, c);
+                cursor.ins().splat(I32X4, s)
+            }
+            ConstKey::I64(c) => {
+                let c = cursor.ins().iconst(types::I64, c);
+                let s = cursor.ins().bor(z64, c);
+                cursor.ins().splat(types::I64X2, s)
+            }
+            ConstKey::F64(bits) => {
+                let s = cursor.ins().f64const(Ieee64::with_bits(bits));
+                cursor.ins().splat(F64X2, s)
+            }
+        };
         self.consts.insert(key, value);
         value
     }
@@ -336,27 +378,6 @@ impl<'a> Emit<'a> {
         let mi = self.i(MAGIC.to_bits() as i32);
         let k = self.b.ins().isub(ti, mi);
         (kf, k)
-    }
-}
-
-fn splat_key(cursor: &mut FuncCursor<'_>, key: ConstKey) -> Value {
-    match key {
-        ConstKey::F32(bits) => {
-            let s = cursor.ins().f32const(Ieee32::with_bits(bits));
-            cursor.ins().splat(F32X4, s)
-        }
-        ConstKey::I32(c) => {
-            let s = cursor.ins().iconst(types::I32, i64::from(c));
-            cursor.ins().splat(I32X4, s)
-        }
-        ConstKey::I64(c) => {
-            let s = cursor.ins().iconst(types::I64, c);
-            cursor.ins().splat(types::I64X2, s)
-        }
-        ConstKey::F64(bits) => {
-            let s = cursor.ins().f64const(Ieee64::with_bits(bits));
-            cursor.ins().splat(F64X2, s)
-        }
     }
 }
 

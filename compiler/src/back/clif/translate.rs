@@ -3,10 +3,9 @@
 //! Layout of the generated function:
 //! ```text
 //! entry:      load output pointers and the params used, splat them
-//! preheader:  (constant splats are inserted here) jump header(0)
-//! header(i):  brif i < n, body, exit
-//! body:       load u[i..i+4], v[i..i+4]; the IR body; store results;
-//!             jump header(i + 4)
+//! preheader:  (constant splats are inserted here) brif n > 0, body(0), exit
+//! body(i):    load u[i..i+4], v[i..i+4]; the IR body; store results;
+//!             brif i + 4 < n, body(i + 4), exit
 //! exit:       return
 //! ```
 //!
@@ -32,6 +31,7 @@ use crate::ir::{
     UnaryOp,
 };
 use crate::numeric;
+use std::collections::HashMap;
 
 /// The SIMD components of one language value (1 to 4 vectors).
 type Comps = Vec<Value>;
@@ -50,6 +50,21 @@ pub struct FunctionTranslator<'a, 'f> {
     param_values: Vec<Option<Comps>>,
     /// This iteration's `u` and `v`.
     args: Vec<Value>,
+    /// Value numbering: results of already-lowered pure expressions by
+    /// structure, one scope per enclosing block (an arm's results do not
+    /// dominate code after the arm, so its scope is dropped on exit).
+    cse: Vec<HashMap<CseKey, Comps>>,
+}
+
+/// What makes two expressions compute the same thing: the operation, its
+/// immediates, the operand IR types and SSA values, and the result type.
+#[derive(Clone, PartialEq, Eq, Hash)]
+struct CseKey {
+    tag: u8,
+    imms: Vec<u32>,
+    operand_types: Vec<Type>,
+    operands: Vec<Value>,
+    ty: Type,
 }
 
 fn err<T>(message: impl Into<String>) -> Result<T, ClifError> {
@@ -87,6 +102,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             locals,
             param_values: vec![None; params.len()],
             args: Vec::new(),
+            cse: vec![HashMap::new()],
         })
     }
 
@@ -115,25 +131,21 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         }
         self.load_params(params_ptr)?;
 
+        // The point loop is rotated like the IR's loops (see translate_loop).
         let preheader = self.e.b.create_block();
-        let header = self.e.b.create_block();
         let body = self.e.b.create_block();
         let exit = self.e.b.create_block();
         self.e.b.ins().jump(preheader, &[]);
         self.e.b.switch_to_block(preheader);
         self.e.b.seal_block(preheader);
         let zero = self.e.b.ins().iconst(types::I64, 0);
-        let anchor = self.e.b.ins().jump(header, &[zero.into()]);
-        self.e.set_const_anchor(anchor);
+        let any = self.e.b.ins().icmp(IntCC::SignedGreaterThan, n, zero);
+        let anchor = self.e.b.ins().brif(any, body, &[zero.into()], exit, &[]);
+        self.e.set_const_anchor(anchor, n);
 
-        self.e.b.append_block_param(header, types::I64);
-        self.e.b.switch_to_block(header);
-        let i = self.e.b.block_params(header)[0];
-        let more = self.e.b.ins().icmp(IntCC::SignedLessThan, i, n);
-        self.e.b.ins().brif(more, body, &[], exit, &[]);
-
+        self.e.b.append_block_param(body, types::I64);
         self.e.b.switch_to_block(body);
-        self.e.b.seal_block(body);
+        let i = self.e.b.block_params(body)[0];
         // Locals start at zero in every iteration, so no value flows around
         // the point loop.
         for (local, vars) in function.locals.iter().zip(self.locals.clone()) {
@@ -172,8 +184,9 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             self.e.b.ins().store(data, value, addr, 0);
         }
         let next = self.e.b.ins().iadd_imm_u(i, 4);
-        self.e.b.ins().jump(header, &[next.into()]);
-        self.e.b.seal_block(header);
+        let more = self.e.b.ins().icmp(IntCC::SignedLessThan, next, n);
+        self.e.b.ins().brif(more, body, &[next.into()], exit, &[]);
+        self.e.b.seal_block(body);
 
         self.e.b.switch_to_block(exit);
         self.e.b.seal_block(exit);
@@ -284,6 +297,44 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         Ok(())
     }
 
+    /// `translate_block` in a fresh value-numbering scope.
+    fn scoped_block(&mut self, block: &[Stmt], mask: Option<Value>) -> Result<(), ClifError> {
+        self.cse.push(HashMap::new());
+        let result = self.translate_block(block, mask);
+        self.cse.pop();
+        result
+    }
+
+    /// The value-numbering key of a pure expression that emits instructions
+    /// (None for leaves, loads and pure reshuffles of components).
+    fn cse_key(&self, kind: &ExprKind, ty: Type) -> Option<CseKey> {
+        let (tag, imms, operands): (u8, Vec<u32>, Vec<ExprId>) = match kind {
+            ExprKind::Unary(op, a) => (1, vec![*op as u32], vec![*a]),
+            ExprKind::Binary(op, a, b) => (2, vec![*op as u32], vec![*a, *b]),
+            ExprKind::Select {
+                cond,
+                accept,
+                reject,
+            } => (3, vec![], vec![*cond, *accept, *reject]),
+            ExprKind::Convert(a) => (4, vec![], vec![*a]),
+            ExprKind::Builtin(b, args) => (5, vec![*b as u32], args.clone()),
+            _ => return None,
+        };
+        let mut values = Vec::new();
+        let mut operand_types = Vec::with_capacity(operands.len());
+        for id in operands {
+            operand_types.push(self.function.ty(id));
+            values.extend(self.values.get(id.index())?.as_ref()?.iter().copied());
+        }
+        Some(CseKey {
+            tag,
+            imms,
+            operand_types,
+            operands: values,
+            ty,
+        })
+    }
+
     fn store(
         &mut self,
         local: LocalId,
@@ -325,10 +376,10 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             self.e.b.seal_block(then_block);
             self.e.b.seal_block(else_block);
             self.e.b.switch_to_block(then_block);
-            self.translate_block(accept, mask)?;
+            self.scoped_block(accept, mask)?;
             self.e.b.ins().jump(merge, &[]);
             self.e.b.switch_to_block(else_block);
-            self.translate_block(reject, mask)?;
+            self.scoped_block(reject, mask)?;
             self.e.b.ins().jump(merge, &[]);
             self.e.b.seal_block(merge);
             self.e.b.switch_to_block(merge);
@@ -353,7 +404,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         self.e.b.ins().brif(any, arm, &[], after, &[]);
         self.e.b.seal_block(arm);
         self.e.b.switch_to_block(arm);
-        self.translate_block(block, Some(arm_mask))?;
+        self.scoped_block(block, Some(arm_mask))?;
         self.e.b.ins().jump(after, &[]);
         self.e.b.seal_block(after);
         self.e.b.switch_to_block(after);
@@ -400,19 +451,22 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             (most, Some(trip))
         };
 
+        // A rotated loop (test at the bottom, guarded on entry): with the
+        // test in the header Cranelift's egraph fails to hoist loop-invariant
+        // values out of the body (it re-places pure values at their uses), so
+        // work done once before the loop would be repeated every iteration.
         let header = self.e.b.create_block();
-        let body_block = self.e.b.create_block();
         let exit = self.e.b.create_block();
         self.e.b.append_block_param(header, types::I32);
         let zero = self.e.scalar_i32(0);
-        self.e.b.ins().jump(header, &[zero.into()]);
+        let any = self
+            .e
+            .b
+            .ins()
+            .icmp(IntCC::SignedGreaterThan, trip_scalar, zero);
+        self.e.b.ins().brif(any, header, &[zero.into()], exit, &[]);
         self.e.b.switch_to_block(header);
         let k = self.e.b.block_params(header)[0];
-        let more = self.e.b.ins().icmp(IntCC::SignedLessThan, k, trip_scalar);
-        self.e.b.ins().brif(more, body_block, &[], exit, &[]);
-
-        self.e.b.switch_to_block(body_block);
-        self.e.b.seal_block(body_block);
         let k_lanes = self.e.b.ins().splat(I32X4, k);
         let body_mask = match trip_lanes {
             Some(trip) => Some(self.e.icmp(IntCC::SignedLessThan, k_lanes, trip)),
@@ -420,13 +474,18 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         };
         let count = self.e.b.ins().iadd(s, k_lanes);
         self.store(counter, &[count], body_mask)?;
-        self.translate_block(body, body_mask)?;
+        self.scoped_block(body, body_mask)?;
         let one = self.e.scalar_i32(1);
         let next = self.e.b.ins().iadd(k, one);
-        self.e.b.ins().jump(header, &[next.into()]);
+        let more = self
+            .e
+            .b
+            .ins()
+            .icmp(IntCC::SignedLessThan, next, trip_scalar);
+        self.e.b.ins().brif(more, header, &[next.into()], exit, &[]);
         self.e.b.seal_block(header);
-        self.e.b.switch_to_block(exit);
         self.e.b.seal_block(exit);
+        self.e.b.switch_to_block(exit);
         Ok(())
     }
 
@@ -436,6 +495,12 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             return err(format!("expression {} does not exist", id.0));
         };
         let ty = expr.ty;
+        let key = self.cse_key(&expr.kind, ty);
+        if let Some(key) = &key
+            && let Some(found) = self.cse.iter().rev().find_map(|scope| scope.get(key))
+        {
+            return Ok(found.clone());
+        }
         let comps = match &expr.kind {
             ExprKind::Literal(lit) => vec![match *lit {
                 Literal::Bool(b) => self.e.i(if b { -1 } else { 0 }),
@@ -531,6 +596,9 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         let want = lane_type(ty);
         if comps.iter().any(|&c| self.e.ty(c) != want) {
             return err(format!("expression {} does not have type {ty}", id.0));
+        }
+        if let (Some(key), Some(scope)) = (key, self.cse.last_mut()) {
+            scope.insert(key, comps.clone());
         }
         Ok(comps)
     }
