@@ -1,0 +1,341 @@
+//! JIT benchmark: `cargo bench -p wrinkle-runtime --bench jit [-- NAME…]`.
+//!
+//! For six shaders (`benches/shaders/*.bump`) it prints single-threaded
+//! M evaluations/s of `(F, F_u, F_v)` for (a) the JIT (batches of 4096
+//! points), (b) the reference interpreter, (c) the same `F` with a
+//! hand-derived gradient in plain Rust (`native.rs`, std `f32` math), (d)
+//! central differences over the JIT's height (5 height evaluations per
+//! point); then the JIT's compile time for those shaders and every file in
+//! `examples/`, and the 1 → 2 thread scaling of `eval_grad_grid`. Every rate
+//! is the best of three runs of at least 0.3 s. Before timing, (c) is checked
+//! against the JIT at every benchmark point, so both compute the same thing.
+//! Names after `--` select shaders.
+
+mod native;
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use wrinkle_compiler::interp::{Interpreter, Value};
+use wrinkle_compiler::ir::{Module, ParamValues};
+use wrinkle_runtime::jit::JitShader;
+
+/// Points per batch.
+const N: usize = 4096;
+/// Minimum duration of one timing run.
+const RUN: Duration = Duration::from_millis(300);
+/// Relative (to max(1, |value|)) tolerance of the native-vs-JIT check.
+const AGREE: f32 = 1e-4;
+
+struct Shader {
+    name: &'static str,
+    what: &'static str,
+    native: fn(f32, f32) -> [f32; 3],
+}
+
+const SHADERS: [Shader; 6] = [
+    Shader {
+        name: "ripples",
+        what: "sin/cos-heavy",
+        native: native::ripples,
+    },
+    Shader {
+        name: "bricks",
+        what: "mod, smoothstep",
+        native: native::bricks,
+    },
+    Shader {
+        name: "fbm",
+        what: "perlin fbm, 6 octaves",
+        native: native::fbm6,
+    },
+    Shader {
+        name: "worley",
+        what: "worley F2-F1",
+        native: native::worley,
+    },
+    Shader {
+        name: "warp",
+        what: "domain-warped fbm",
+        native: native::warp,
+    },
+    Shader {
+        name: "hash",
+        what: "value noise, hash3",
+        native: native::hash,
+    },
+];
+
+fn main() {
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (u, v) = points(N);
+    println!("JIT benchmark: {N} points per batch, single thread, best of 3 runs ≥ {RUN:?}");
+    println!();
+    println!(
+        "| shader | kind | (a) JIT M/s | (b) interp M/s | (c) Rust M/s | (d) FD M/s | JIT/(c) | JIT/interp | JIT/FD |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    let mut selected = Vec::new();
+    for shader in &SHADERS {
+        if !filters.is_empty() && !filters.iter().any(|f| shader.name.contains(f.as_str())) {
+            continue;
+        }
+        let path = root
+            .join("benches/shaders")
+            .join(format!("{}.bump", shader.name));
+        let module = load(&path);
+        let jit = JitShader::compile(&module).expect("JIT compile");
+        let params = ParamValues::defaults(&module);
+        check_native(shader, &jit, &params, &u, &v);
+        let a = jit_rate(&jit, &params, &u, &v);
+        let b = interp_rate(&module, &params, &u, &v);
+        let c = native_rate(shader.native, &u, &v);
+        let d = fd_rate(&jit, &params, &u, &v);
+        println!(
+            "| {} | {} | {a:.2} | {b:.4} | {c:.2} | {d:.2} | {:.2}× | {:.0}× | {:.1}× |",
+            shader.name,
+            shader.what,
+            a / c,
+            a / b,
+            a / d
+        );
+        selected.push((shader.name, path, module, jit, params));
+    }
+
+    println!();
+    println!(
+        "Compile time, best of 3 (front end: parse, sema, inlining, autodiff, opt, prelude included; JIT: Cranelift, all entry points):"
+    );
+    println!();
+    println!("| file | front end ms | JIT ms | height / height_grad / albedo ms |");
+    println!("|---|---:|---:|---|");
+    let mut files: Vec<PathBuf> = selected.iter().map(|s| s.1.clone()).collect();
+    let mut examples: Vec<PathBuf> = std::fs::read_dir(root.join("../examples"))
+        .expect("examples/")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "bump"))
+        .collect();
+    examples.sort();
+    files.extend(examples);
+    let mut worst = (0.0f64, String::new());
+    for path in &files {
+        let (front, jit, parts) = compile_times(path);
+        let name = display_name(root, path);
+        if jit > worst.0 {
+            worst = (jit, name.clone());
+        }
+        println!("| {name} | {front:.2} | {jit:.2} | {parts} |");
+    }
+    println!();
+    println!("slowest JIT compile: {} ({:.2} ms)", worst.1, worst.0);
+
+    println!();
+    println!("Grid helper (eval_grad_grid, 256×256) on rayon pools of 1 and 2 threads:");
+    println!();
+    println!("| shader | 1 thread M/s | 2 threads M/s | scaling |");
+    println!("|---|---:|---:|---:|");
+    for (name, _, _, jit, params) in &selected {
+        let one = grid_rate(jit, params, 1);
+        let two = grid_rate(jit, params, 2);
+        println!("| {name} | {one:.2} | {two:.2} | {:.2}× |", two / one);
+    }
+}
+
+/// Deterministic pseudo-random points in [0, 1)² (no alignment with any
+/// shader's lattice).
+fn points(n: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n).map(|_| (next(), next())).unzip()
+}
+
+fn load(path: &Path) -> Module {
+    let source = std::fs::read_to_string(path).expect("read shader");
+    match wrinkle_compiler::compile(&source, &path.display().to_string()) {
+        Ok(compiled) => compiled.module,
+        Err(e) => panic!("{} does not compile: {e:?}", path.display()),
+    }
+}
+
+fn display_name(root: &Path, path: &Path) -> String {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+    let dir = if path.starts_with(root.join("benches")) {
+        "runtime/benches/shaders/"
+    } else {
+        "examples/"
+    };
+    format!("{dir}{}", name.unwrap_or_default())
+}
+
+/// Best rate in M points/s of `run`, which evaluates and returns a number
+/// of points.
+fn best_rate(mut run: impl FnMut() -> usize) -> f64 {
+    run();
+    let mut best = 0.0f64;
+    for _ in 0..3 {
+        let start = Instant::now();
+        let mut points = 0;
+        while start.elapsed() < RUN {
+            points += run();
+        }
+        best = best.max(points as f64 / start.elapsed().as_secs_f64() / 1e6);
+    }
+    best
+}
+
+fn jit_rate(jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
+    let (mut f, mut du, mut dv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
+    best_rate(|| {
+        jit.eval_grad(params, u, v, &mut f, &mut du, &mut dv)
+            .expect("eval_grad");
+        black_box((&f, &du, &dv));
+        N
+    })
+}
+
+fn interp_rate(module: &Module, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
+    let mut interp = Interpreter::new(&module.height_grad, params).expect("interpreter");
+    let mut i = 0;
+    best_rate(|| {
+        for _ in 0..16 {
+            let args = [Value::Float(u[i % N]), Value::Float(v[i % N])];
+            black_box(interp.eval(&args).expect("interp eval"));
+            i += 1;
+        }
+        16
+    })
+}
+
+fn native_rate(f: fn(f32, f32) -> [f32; 3], u: &[f32], v: &[f32]) -> f64 {
+    let (mut h, mut du, mut dv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
+    best_rate(|| {
+        for i in 0..N {
+            let [a, b, c] = f(black_box(u[i]), black_box(v[i]));
+            h[i] = a;
+            du[i] = b;
+            dv[i] = c;
+        }
+        black_box((&h, &du, &dv));
+        N
+    })
+}
+
+/// Central differences over the JIT's height: F at (u, v) and the four
+/// points ±h, all in one batch of 5N (the offset points are built outside
+/// the timed loop, which favours this method slightly).
+fn fd_rate(jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
+    const H: f32 = 1e-3;
+    let mut us = Vec::with_capacity(5 * N);
+    let mut vs = Vec::with_capacity(5 * N);
+    for (du, dv) in [(0.0, 0.0), (H, 0.0), (-H, 0.0), (0.0, H), (0.0, -H)] {
+        us.extend(u.iter().map(|x| x + du));
+        vs.extend(v.iter().map(|y| y + dv));
+    }
+    let mut out = vec![0.0; 5 * N];
+    let (mut f, mut fu, mut fv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
+    best_rate(|| {
+        jit.eval_height(params, &us, &vs, &mut out)
+            .expect("eval_height");
+        for i in 0..N {
+            f[i] = out[i];
+            fu[i] = (out[N + i] - out[2 * N + i]) * (0.5 / H);
+            fv[i] = (out[3 * N + i] - out[4 * N + i]) * (0.5 / H);
+        }
+        black_box((&f, &fu, &fv));
+        N
+    })
+}
+
+/// Asserts that the hand-written Rust agrees with the JIT at every
+/// benchmark point (relative to max(1, |JIT|)).
+fn check_native(shader: &Shader, jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) {
+    let (mut f, mut du, mut dv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
+    jit.eval_grad(params, u, v, &mut f, &mut du, &mut dv)
+        .expect("eval_grad");
+    let mut worst = (0.0f32, 0usize, 0usize);
+    for i in 0..N {
+        let native = (shader.native)(u[i], v[i]);
+        for (k, (a, b)) in native.iter().zip([f[i], du[i], dv[i]]).enumerate() {
+            let err = (a - b).abs() / b.abs().max(1.0);
+            if err > worst.0 || err.is_nan() {
+                worst = (err, i, k);
+            }
+        }
+    }
+    let (err, i, k) = worst;
+    let native = (shader.native)(u[i], v[i]);
+    let jit_value = [f[i], du[i], dv[i]][k];
+    assert!(
+        err <= AGREE,
+        "{}: the Rust version disagrees with the JIT at ({}, {}), output {k}: {} vs {jit_value}",
+        shader.name,
+        u[i],
+        v[i],
+        native[k]
+    );
+}
+
+/// (front end ms, JIT ms, per-entry breakdown), each the best of 3.
+fn compile_times(path: &Path) -> (f64, f64, String) {
+    let source = std::fs::read_to_string(path).expect("read shader");
+    let mut front = f64::MAX;
+    let mut jit_best = f64::MAX;
+    let mut parts = String::new();
+    for _ in 0..3 {
+        let start = Instant::now();
+        let module = match wrinkle_compiler::compile(&source, "bench.bump") {
+            Ok(c) => c.module,
+            Err(e) => panic!("{} does not compile: {e:?}", path.display()),
+        };
+        front = front.min(ms(start.elapsed()));
+        let start = Instant::now();
+        let jit = JitShader::compile(&module).expect("JIT compile");
+        let elapsed = ms(start.elapsed());
+        if elapsed < jit_best {
+            jit_best = elapsed;
+            let t = jit.compile_time();
+            parts = format!(
+                "{:.2} / {:.2} / {}",
+                ms(t.height),
+                ms(t.height_grad),
+                t.albedo.map_or("-".into(), |a| format!("{:.2}", ms(a)))
+            );
+        }
+    }
+    (front, jit_best, parts)
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn grid_rate(jit: &JitShader, params: &ParamValues, threads: usize) -> f64 {
+    const SIDE: usize = 256;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    let (mut f, mut du, mut dv) = (
+        vec![0.0; SIDE * SIDE],
+        vec![0.0; SIDE * SIDE],
+        vec![0.0; SIDE * SIDE],
+    );
+    pool.install(|| {
+        best_rate(|| {
+            jit.eval_grad_grid(params, SIDE, SIDE, &mut f, &mut du, &mut dv)
+                .expect("grid");
+            black_box((&f, &du, &dv));
+            SIDE * SIDE
+        })
+    })
+}
