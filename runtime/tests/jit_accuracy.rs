@@ -73,11 +73,24 @@ fn case(builtin: Builtin, lo: f32, hi: f32, ulps: f64, abs: f64) -> Case {
     }
 }
 
-fn shader(b: Builtin, allow_fma: bool) -> JitShader {
+fn shader(b: Builtin, allow_fma: bool, paired: bool) -> JitShader {
     let mut f = FnBuilder::entry("height", Type::Float);
     let u = f.u();
     let v = f.v();
     let args: Vec<ExprId> = if b.arity() == 2 { vec![u, v] } else { vec![u] };
+    // The partner of a sin or cos of the same operand routes both through
+    // the shared sin/cos kernel, so the paired cases test that kernel.
+    if paired {
+        match b {
+            Builtin::Sin => {
+                f.call(Builtin::Cos, &args);
+            }
+            Builtin::Cos => {
+                f.call(Builtin::Sin, &args);
+            }
+            _ => {}
+        }
+    }
     let r = f.call(b, &args);
     let m = module(f.finish(r), vec![]);
     JitShader::compile_with(&m, JitOptions { allow_fma }).unwrap()
@@ -87,7 +100,16 @@ fn shader(b: Builtin, allow_fma: bool) -> JitShader {
 /// absolute tolerance) and the worst absolute error, panicking with the
 /// worst point if over the bound.
 fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
-    let jit = shader(c.builtin, allow_fma);
+    let mut worst = run_one(c, allow_fma, false);
+    if matches!(c.builtin, Builtin::Sin | Builtin::Cos) {
+        let paired = run_one(c, allow_fma, true);
+        worst = (worst.0.max(paired.0), worst.1.max(paired.1));
+    }
+    worst
+}
+
+fn run_one(c: &Case, allow_fma: bool, paired: bool) -> (f64, f64) {
+    let jit = shader(c.builtin, allow_fma, paired);
     const N: usize = 1 << 20;
     let mut u = Vec::with_capacity(N);
     let mut v = Vec::with_capacity(N);
@@ -149,8 +171,9 @@ fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
     let i = worst.1;
     assert!(
         worst.0 <= c.ulps,
-        "{} on [{}, {}] (fma {}): {:.2} ulp at x={:e} y={:e}: jit {:e}, f64 {:e}",
+        "{}{} on [{}, {}] (fma {}): {:.2} ulp at x={:e} y={:e}: jit {:e}, f64 {:e}",
         c.builtin.name(),
+        if paired { " (paired)" } else { "" },
         c.lo,
         c.hi,
         jit.uses_fma(),
@@ -251,7 +274,7 @@ fn agreement_with_the_interpreter() {
     ];
     let mut rng = jit_support::Rng::new(5);
     for (b, lo, hi) in cases {
-        let jit = shader(b, true);
+        let jit = shader(b, true, true);
         let n = 20_000;
         let u: Vec<f32> = (0..n).map(|_| rng.range(lo, hi)).collect();
         let v: Vec<f32> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();

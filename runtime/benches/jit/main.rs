@@ -7,7 +7,8 @@
 //! central differences over the JIT's height (5 height evaluations per
 //! point); then the JIT's compile time for those shaders and every file in
 //! `examples/`, and the 1 → 2 thread scaling of `eval_grad_grid`. Every rate
-//! is the best of three runs of at least 0.3 s. Before timing, (c) is checked
+//! is the best of five runs of at least 0.3 s, the methods compared taking
+//! turns. Before timing, (c) is checked
 //! against the JIT at every benchmark point, so both compute the same thing.
 //! Names after `--` select shaders.
 
@@ -74,7 +75,9 @@ fn main() {
         .collect();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let (u, v) = points(N);
-    println!("JIT benchmark: {N} points per batch, single thread, best of 3 runs ≥ {RUN:?}");
+    println!(
+        "JIT benchmark: {N} points per batch, single thread, best of {ROUNDS} round-robin runs ≥ {RUN:?}"
+    );
     println!();
     println!(
         "| shader | kind | (a) JIT M/s | (b) interp M/s | (c) Rust M/s | (d) FD M/s | JIT/(c) | JIT/interp | JIT/FD |"
@@ -92,10 +95,13 @@ fn main() {
         let jit = JitShader::compile(&module).expect("JIT compile");
         let params = ParamValues::defaults(&module);
         check_native(shader, &jit, &params, &u, &v);
-        let a = jit_rate(&jit, &params, &u, &v);
-        let b = interp_rate(&module, &params, &u, &v);
-        let c = native_rate(shader.native, &u, &v);
-        let d = fd_rate(&jit, &params, &u, &v);
+        let rates = best_rates(&mut [
+            &mut jit_run(&jit, &params, &u, &v),
+            &mut interp_run(&module, &params, &u, &v),
+            &mut native_run(shader.native, &u, &v),
+            &mut fd_run(&jit, &params, &u, &v),
+        ]);
+        let [a, b, c, d] = [rates[0], rates[1], rates[2], rates[3]];
         println!(
             "| {} | {} | {a:.2} | {b:.4} | {c:.2} | {d:.2} | {:.2}× | {:.0}× | {:.1}× |",
             shader.name,
@@ -140,8 +146,7 @@ fn main() {
     println!("| shader | 1 thread M/s | 2 threads M/s | scaling |");
     println!("|---|---:|---:|---:|");
     for (name, _, _, jit, params) in &selected {
-        let one = grid_rate(jit, params, 1);
-        let two = grid_rate(jit, params, 2);
+        let (one, two) = grid_rates(jit, params);
         println!("| {name} | {one:.2} | {two:.2} | {:.2}× |", two / one);
     }
 }
@@ -177,48 +182,70 @@ fn display_name(root: &Path, path: &Path) -> String {
     format!("{dir}{}", name.unwrap_or_default())
 }
 
-/// Best rate in M points/s of `run`, which evaluates and returns a number
-/// of points.
-fn best_rate(mut run: impl FnMut() -> usize) -> f64 {
-    run();
-    let mut best = 0.0f64;
-    for _ in 0..3 {
-        let start = Instant::now();
-        let mut points = 0;
-        while start.elapsed() < RUN {
-            points += run();
+/// Timing rounds: the methods of one comparison run round-robin, so load
+/// from other processes on a shared machine hits them alike.
+const ROUNDS: usize = 5;
+
+/// Best rate in M points/s of each of `runs` (each evaluates and returns
+/// a number of points), measured round-robin.
+fn best_rates(runs: &mut [&mut dyn FnMut() -> usize]) -> Vec<f64> {
+    let mut best = vec![0.0f64; runs.len()];
+    for run in runs.iter_mut() {
+        run();
+    }
+    for _ in 0..ROUNDS {
+        for (run, best) in runs.iter_mut().zip(&mut best) {
+            let start = Instant::now();
+            let mut points = 0;
+            while start.elapsed() < RUN {
+                points += run();
+            }
+            *best = best.max(points as f64 / start.elapsed().as_secs_f64() / 1e6);
         }
-        best = best.max(points as f64 / start.elapsed().as_secs_f64() / 1e6);
     }
     best
 }
 
-fn jit_rate(jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
+fn jit_run<'a>(
+    jit: &'a JitShader,
+    params: &'a ParamValues,
+    u: &'a [f32],
+    v: &'a [f32],
+) -> impl FnMut() -> usize + 'a {
     let (mut f, mut du, mut dv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
-    best_rate(|| {
+    move || {
         jit.eval_grad(params, u, v, &mut f, &mut du, &mut dv)
             .expect("eval_grad");
         black_box((&f, &du, &dv));
         N
-    })
+    }
 }
 
-fn interp_rate(module: &Module, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
+fn interp_run<'a>(
+    module: &'a Module,
+    params: &ParamValues,
+    u: &'a [f32],
+    v: &'a [f32],
+) -> impl FnMut() -> usize + 'a {
     let mut interp = Interpreter::new(&module.height_grad, params).expect("interpreter");
     let mut i = 0;
-    best_rate(|| {
+    move || {
         for _ in 0..16 {
             let args = [Value::Float(u[i % N]), Value::Float(v[i % N])];
             black_box(interp.eval(&args).expect("interp eval"));
             i += 1;
         }
         16
-    })
+    }
 }
 
-fn native_rate(f: fn(f32, f32) -> [f32; 3], u: &[f32], v: &[f32]) -> f64 {
+fn native_run<'a>(
+    f: fn(f32, f32) -> [f32; 3],
+    u: &'a [f32],
+    v: &'a [f32],
+) -> impl FnMut() -> usize + 'a {
     let (mut h, mut du, mut dv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
-    best_rate(|| {
+    move || {
         for i in 0..N {
             let [a, b, c] = f(black_box(u[i]), black_box(v[i]));
             h[i] = a;
@@ -227,13 +254,18 @@ fn native_rate(f: fn(f32, f32) -> [f32; 3], u: &[f32], v: &[f32]) -> f64 {
         }
         black_box((&h, &du, &dv));
         N
-    })
+    }
 }
 
 /// Central differences over the JIT's height: F at (u, v) and the four
 /// points ±h, all in one batch of 5N (the offset points are built outside
 /// the timed loop, which favours this method slightly).
-fn fd_rate(jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
+fn fd_run<'a>(
+    jit: &'a JitShader,
+    params: &'a ParamValues,
+    u: &[f32],
+    v: &[f32],
+) -> impl FnMut() -> usize + 'a {
     const H: f32 = 1e-3;
     let mut us = Vec::with_capacity(5 * N);
     let mut vs = Vec::with_capacity(5 * N);
@@ -243,7 +275,7 @@ fn fd_rate(jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
     }
     let mut out = vec![0.0; 5 * N];
     let (mut f, mut fu, mut fv) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
-    best_rate(|| {
+    move || {
         jit.eval_height(params, &us, &vs, &mut out)
             .expect("eval_height");
         for i in 0..N {
@@ -253,7 +285,7 @@ fn fd_rate(jit: &JitShader, params: &ParamValues, u: &[f32], v: &[f32]) -> f64 {
         }
         black_box((&f, &fu, &fv));
         N
-    })
+    }
 }
 
 /// Asserts that the hand-written Rust agrees with the JIT at every
@@ -319,23 +351,27 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-fn grid_rate(jit: &JitShader, params: &ParamValues, threads: usize) -> f64 {
+/// M points/s of `eval_grad_grid` on pools of 1 and 2 threads.
+fn grid_rates(jit: &JitShader, params: &ParamValues) -> (f64, f64) {
     const SIDE: usize = 256;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    let (mut f, mut du, mut dv) = (
-        vec![0.0; SIDE * SIDE],
-        vec![0.0; SIDE * SIDE],
-        vec![0.0; SIDE * SIDE],
-    );
-    pool.install(|| {
-        best_rate(|| {
-            jit.eval_grad_grid(params, SIDE, SIDE, &mut f, &mut du, &mut dv)
-                .expect("grid");
-            black_box((&f, &du, &dv));
-            SIDE * SIDE
+    let pools: Vec<rayon::ThreadPool> = [1, 2]
+        .iter()
+        .map(|&threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("thread pool")
         })
-    })
+        .collect();
+    let mut outs = vec![vec![0.0f32; SIDE * SIDE]; 6];
+    let (one, two) = outs.split_at_mut(3);
+    let grid = |pool: &rayon::ThreadPool, out: &mut [Vec<f32>]| {
+        let [f, du, dv] = out else { unreachable!() };
+        pool.install(|| jit.eval_grad_grid(params, SIDE, SIDE, f, du, dv))
+            .expect("grid");
+        black_box(&out);
+        SIDE * SIDE
+    };
+    let rates = best_rates(&mut [&mut || grid(&pools[0], one), &mut || grid(&pools[1], two)]);
+    (rates[0], rates[1])
 }

@@ -69,6 +69,29 @@ const PIO2_PIECES_WIDE: [u64; 3] = [
     0x3d6a_308d_3131_98a3,
 ];
 
+/// (sin(r)/r - 1)/z, z = r², as Taylor coefficients (highest degree first):
+/// on |r| ≤ π/4 the first omitted term is below 1e-15 relative.
+const SIN_TAYLOR: [f64; 7] = [
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 362_880.0,
+    -1.0 / 5_040.0,
+    1.0 / 120.0,
+    -1.0 / 6.0,
+];
+
+/// (cos(r) - 1)/z, z = r², as Taylor coefficients (highest degree first).
+const COS_TAYLOR: [f64; 7] = [
+    -1.0 / 87_178_291_200.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 40_320.0,
+    -1.0 / 720.0,
+    1.0 / 24.0,
+    -0.5,
+];
+
 /// sin(r) = r + r³·P(r²) on [-π/2, π/2] in f64: a Chebyshev fit of
 /// (sin(√z)/√z - 1)/z on z ∈ [0, π²/4], relative error ≈ 2e-13 (a few
 /// millionths of an f32 ulp, so rounding to f32 is almost always correct).
@@ -199,6 +222,77 @@ impl Emit<'_> {
         let r = self.demote_pair(halves[0], halves[1]);
         let inf = self.is_inf(x_in);
         self.sel_k(inf, f32::NAN, r)
+    }
+
+    /// `(sin(x), cos(x))` sharing one range reduction, for arguments whose
+    /// sine and cosine are both used (noise gradients `(cos a, sin a)`, and
+    /// every derivative of a sine or cosine). Same precision as
+    /// [`Self::sin_cos_wide`]: `x = n·π/2 + r` exactly for |x| < 2^32 (n fits
+    /// 33 bits, so `n·piece` stays exact), |r| ≤ π/4, Taylor polynomials of
+    /// sin and cos in f64 (truncation below 1e-15 relative), then the
+    /// quadrant `n mod 4` picks and signs them.
+    pub(super) fn sin_cos_pair(&mut self, x: Value) -> (Value, Value) {
+        let x_in = x;
+        let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
+        let mut sines = [x; 2];
+        let mut cosines = [x; 2];
+        for (half, high) in [false, true].into_iter().enumerate() {
+            let xd = self.promote_half(x, high);
+            let two_over_pi = self.d(std::f64::consts::FRAC_2_PI);
+            let y = self.b.ins().fmul(xd, two_over_pi);
+            // 1.5·2^52 rounds to an integer n whose low bits are the
+            // mantissa's low bits.
+            let magic = self.d(6_755_399_441_055_744.0);
+            let t = self.b.ins().fadd(y, magic);
+            let n = self.b.ins().fsub(t, magic);
+            let mut r = xd;
+            for bits in PIO2_PIECES_WIDE {
+                let piece = self.d(f64::from_bits(bits));
+                let p = self.b.ins().fmul(n, piece);
+                r = self.b.ins().fsub(r, p);
+            }
+            let z = self.b.ins().fmul(r, r);
+            let mut ps = self.d(SIN_TAYLOR[0]);
+            for &c in &SIN_TAYLOR[1..] {
+                let c = self.d(c);
+                ps = self.madd(ps, z, c);
+            }
+            let one = self.d(1.0);
+            let qs = self.madd(z, ps, one);
+            let s = self.b.ins().fmul(r, qs);
+            let mut pc = self.d(COS_TAYLOR[0]);
+            for &c in &COS_TAYLOR[1..] {
+                let c = self.d(c);
+                pc = self.madd(pc, z, c);
+            }
+            let c = self.madd(z, pc, one);
+            // Quadrant n mod 4: odd swaps sin and cos; sin is negated in
+            // quadrants 2, 3 and cos in 1, 2.
+            let ti = self.cast_lanes(types::I64X2, t);
+            let one_i = self.splat_i64(1);
+            let low = self.b.ins().band(ti, one_i);
+            let odd = self.b.ins().icmp(IntCC::Equal, low, one_i);
+            let odd = self.cast_lanes(F64X2, odd);
+            let sin_r = self.b.ins().bitselect(odd, c, s);
+            let cos_r = self.b.ins().bitselect(odd, s, c);
+            let sign = self.splat_i64(i64::MIN);
+            let shift = self.scalar_i32(62);
+            let sin_sign = self.b.ins().ishl(ti, shift);
+            let sin_sign = self.b.ins().band(sin_sign, sign);
+            let t1 = self.b.ins().iadd(ti, one_i);
+            let cos_sign = self.b.ins().ishl(t1, shift);
+            let cos_sign = self.b.ins().band(cos_sign, sign);
+            let sin_sign = self.cast_lanes(F64X2, sin_sign);
+            let cos_sign = self.cast_lanes(F64X2, cos_sign);
+            sines[half] = self.b.ins().bxor(sin_r, sin_sign);
+            cosines[half] = self.b.ins().bxor(cos_r, cos_sign);
+        }
+        let inf = self.is_inf(x_in);
+        let sin = self.demote_pair(sines[0], sines[1]);
+        let sin = self.sel_k(inf, f32::NAN, sin);
+        let cos = self.demote_pair(cosines[0], cosines[1]);
+        let cos = self.sel_k(inf, f32::NAN, cos);
+        (sin, cos)
     }
 
     pub(super) fn sin(&mut self, x: Value) -> Value {

@@ -31,7 +31,7 @@ use crate::ir::{
     UnaryOp,
 };
 use crate::numeric;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// The SIMD components of one language value (1 to 4 vectors).
 type Comps = Vec<Value>;
@@ -54,6 +54,8 @@ pub struct FunctionTranslator<'a, 'f> {
     /// structure, one scope per enclosing block (an arm's results do not
     /// dominate code after the arm, so its scope is dropped on exit).
     cse: Vec<HashMap<CseKey, Comps>>,
+    /// Operands of both a `sin` and a `cos`: lowered once as a pair.
+    sin_cos_args: HashSet<ExprId>,
 }
 
 /// What makes two expressions compute the same thing: the operation, its
@@ -103,6 +105,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             param_values: vec![None; params.len()],
             args: Vec::new(),
             cse: vec![HashMap::new()],
+            sin_cos_args: sin_cos_args(function),
         })
     }
 
@@ -501,6 +504,12 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         {
             return Ok(found.clone());
         }
+        if let ExprKind::Builtin(b @ (Builtin::Sin | Builtin::Cos), args) = &expr.kind
+            && let [arg] = args.as_slice()
+            && self.sin_cos_args.contains(arg)
+        {
+            return self.sin_cos(*b, *arg, ty);
+        }
         let comps = match &expr.kind {
             ExprKind::Literal(lit) => vec![match *lit {
                 Literal::Bool(b) => self.e.i(if b { -1 } else { 0 }),
@@ -601,6 +610,32 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             scope.insert(key, comps.clone());
         }
         Ok(comps)
+    }
+
+    /// `sin` or `cos` (`which`) of `arg` through the shared kernel; the other
+    /// one is recorded for value numbering, so the matching `cos` or `sin`
+    /// in the same scope costs nothing.
+    fn sin_cos(&mut self, which: Builtin, arg: ExprId, ty: Type) -> Result<Comps, ClifError> {
+        let x = self.value(arg)?;
+        let (mut sines, mut cosines) = (Vec::with_capacity(x.len()), Vec::with_capacity(x.len()));
+        for &c in &x {
+            let (s, co) = self.e.sin_cos_pair(c);
+            sines.push(s);
+            cosines.push(co);
+        }
+        let (mine, other, other_fn) = if which == Builtin::Sin {
+            (sines, cosines, Builtin::Cos)
+        } else {
+            (cosines, sines, Builtin::Sin)
+        };
+        for (f, comps) in [(which, &mine), (other_fn, &other)] {
+            if let Some(key) = self.cse_key(&ExprKind::Builtin(f, vec![arg]), ty)
+                && let Some(scope) = self.cse.last_mut()
+            {
+                scope.insert(key, comps.clone());
+            }
+        }
+        Ok(mine)
     }
 
     fn convert(&mut self, x: Value, from: Type, to: Type) -> Result<Value, ClifError> {
@@ -996,4 +1031,26 @@ fn length(e: &mut Emit<'_>, v: &[Value]) -> Value {
     }
     let d = dot(e, v, v);
     e.b.ins().sqrt(d)
+}
+
+/// Operands that some `sin` and some `cos` of `function` share.
+fn sin_cos_args(function: &ir::Function) -> HashSet<ExprId> {
+    let mut sines = HashSet::new();
+    let mut cosines = HashSet::new();
+    for expr in &function.exprs {
+        if let ExprKind::Builtin(b, args) = &expr.kind
+            && let [arg] = args.as_slice()
+        {
+            match b {
+                Builtin::Sin => {
+                    sines.insert(*arg);
+                }
+                Builtin::Cos => {
+                    cosines.insert(*arg);
+                }
+                _ => {}
+            }
+        }
+    }
+    sines.intersection(&cosines).copied().collect()
 }
