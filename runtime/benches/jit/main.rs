@@ -143,11 +143,17 @@ fn main() {
     println!();
     println!("Grid helper (eval_grad_grid, 256×256) on rayon pools of 1 and 2 threads:");
     println!();
-    println!("| shader | 1 thread M/s | 2 threads M/s | scaling |");
-    println!("|---|---:|---:|---:|");
+    println!("| shader | 1 thread M/s | 2 threads M/s | scaling | CPU cores held, 1 / 2 threads |");
+    println!("|---|---:|---:|---:|---|");
     for (name, _, _, jit, params) in &selected {
         let (one, two) = grid_rates(jit, params);
-        println!("| {name} | {one:.2} | {two:.2} | {:.2}× |", two / one);
+        let cores =
+            |threads| grid_cpu_use(jit, params, threads).map_or("?".into(), |c| format!("{c:.2}"));
+        let cores = format!("{} / {}", cores(1), cores(2));
+        println!(
+            "| {name} | {one:.2} | {two:.2} | {:.2}× | {cores} |",
+            two / one
+        );
     }
 }
 
@@ -374,4 +380,39 @@ fn grid_rates(jit: &JitShader, params: &ParamValues) -> (f64, f64) {
     };
     let rates = best_rates(&mut [&mut || grid(&pools[0], one), &mut || grid(&pools[1], two)]);
     (rates[0], rates[1])
+}
+
+/// CPU time this process has used (user + system), from /proc/self/stat
+/// (Linux; None elsewhere).
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are the
+    // 14th and 15th fields of the whole line, in clock ticks (100 Hz).
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// Cores' worth of CPU time the grid gets on a pool of `threads`: CPU
+/// seconds per wall second over one second of grids (on an idle machine,
+/// `threads`). Below that, other processes held the cores.
+fn grid_cpu_use(jit: &JitShader, params: &ParamValues, threads: usize) -> Option<f64> {
+    const SIDE: usize = 256;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    let mut out = vec![vec![0.0f32; SIDE * SIDE]; 3];
+    let [f, du, dv] = out.as_mut_slice() else {
+        return None;
+    };
+    let cpu = cpu_seconds()?;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(1) {
+        pool.install(|| jit.eval_grad_grid(params, SIDE, SIDE, f, du, dv))
+            .expect("grid");
+    }
+    Some((cpu_seconds()? - cpu) / start.elapsed().as_secs_f64())
 }
