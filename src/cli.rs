@@ -214,26 +214,31 @@ fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> 
         Err(e) if format == Format::Json => {
             let mut lines = String::new();
             for d in &e.diagnostics {
-                let (file, line, col) =
-                    d.span()
-                        .and_then(|s| e.sources.line_col(s))
-                        .unwrap_or((name.clone(), 1, 1));
-                let (end_line, end_col) = d
-                    .span()
-                    .and_then(|s| {
-                        e.sources.line_col(wrinkle_compiler::ir::Span {
-                            start: s.end,
-                            end: s.end,
-                        })
-                    })
-                    .map_or((line, col), |(_, l, c)| (l, c));
+                // A diagnostic without a resolvable span still gets a line, at 1:1.
+                let at = d
+                    .location(&e.sources)
+                    .unwrap_or(wrinkle_compiler::diag::Location {
+                        file: name.clone(),
+                        line: 1,
+                        column: 1,
+                        end_line: 1,
+                        end_column: 1,
+                    });
                 let severity = match d.severity {
                     wrinkle_compiler::diag::Severity::Error => "error",
                     wrinkle_compiler::diag::Severity::Warning => "warning",
                 };
+                // Flat end_line/end_column for grep-style tools, and an `end`
+                // object for LSP-style consumers.
                 lines.push_str(&format!(
-                    "{{\"file\":\"{}\",\"line\":{line},\"column\":{col},\"end_line\":{end_line},\"end_column\":{end_col},\"severity\":\"{severity}\",\"message\":\"{}\"}}\n",
-                    json_escape(&file),
+                    "{{\"file\":\"{}\",\"line\":{},\"column\":{},\"end_line\":{},\"end_column\":{},\"end\":{{\"line\":{},\"column\":{}}},\"severity\":\"{severity}\",\"message\":\"{}\"}}\n",
+                    json_escape(&at.file),
+                    at.line,
+                    at.column,
+                    at.end_line,
+                    at.end_column,
+                    at.end_line,
+                    at.end_column,
                     json_escape(&d.message)
                 ));
             }

@@ -158,8 +158,44 @@ fn check_json_emits_one_line_per_diagnostic() {
     assert_eq!(lines.len(), 2, "{out}");
     assert_eq!(
         lines[0],
-        r#"{"file":"<stdin>","line":2,"column":12,"end_line":2,"end_column":13,"severity":"error","message":"cannot find `a` in this scope"}"#
+        r#"{"file":"<stdin>","line":2,"column":12,"end_line":2,"end_column":13,"end":{"line":2,"column":13},"severity":"error","message":"cannot find `a` in this scope"}"#
     );
+}
+
+#[test]
+fn check_json_lines_parse_and_locate_each_diagnostic() {
+    let source = "param k: float = 1.0;\nfn height(u: float, v: float) -> float {\n    let s = \"x\";\n    return k * missing_name;\n}\n";
+    let o = wrinkle(&["check", "-", "--format", "json"], Some(source));
+    assert_eq!(o.status.code(), Some(1));
+    // Human text goes nowhere in JSON mode: stdout is only JSON lines.
+    let out = stdout(&o);
+    assert!(!out.is_empty());
+    for line in out.lines() {
+        let d: serde_json::Value =
+            serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"));
+        assert_eq!(d["file"], "<stdin>", "{line}");
+        assert_eq!(d["severity"], "error", "{line}");
+        assert!(
+            d["message"].as_str().is_some_and(|m| !m.is_empty()),
+            "{line}"
+        );
+        let (l, c) = (d["line"].as_u64().unwrap(), d["column"].as_u64().unwrap());
+        let (el, ec) = (
+            d["end"]["line"].as_u64().unwrap(),
+            d["end"]["column"].as_u64().unwrap(),
+        );
+        assert_eq!(
+            (el, ec),
+            (
+                d["end_line"].as_u64().unwrap(),
+                d["end_column"].as_u64().unwrap()
+            )
+        );
+        assert!(l >= 1 && c >= 1 && (el, ec) >= (l, c), "{line}");
+    }
+    // The first error is the lexer's, at the `"` on line 3 (the language has no strings).
+    let first: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    assert_eq!(first["line"], 3, "{out}");
 }
 
 #[test]

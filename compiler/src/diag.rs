@@ -13,12 +13,14 @@ use codespan_reporting::term;
 /// Where the first prelude file's spans start in the virtual address space.
 pub const PRELUDE_BASE: u32 = 1 << 30;
 
+/// How bad a diagnostic is: errors stop compilation, warnings do not.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Severity {
     Error,
     Warning,
 }
 
+/// A span with a message, underlined in the rendered source.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Label {
     pub span: Span,
@@ -27,10 +29,13 @@ pub struct Label {
     pub primary: bool,
 }
 
+/// One error or warning: a message, the spans it points at, help and notes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
     pub severity: Severity,
+    /// The headline (`error: <message>`).
     pub message: String,
+    /// The first primary label is the diagnostic's location.
     pub labels: Vec<Label>,
     /// Trailing `help: …` lines.
     pub help: Vec<String>,
@@ -39,6 +44,7 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
+    /// An error with one primary label.
     pub fn error(message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
         Diagnostic {
             severity: Severity::Error,
@@ -53,6 +59,7 @@ impl Diagnostic {
         }
     }
 
+    /// Adds a secondary label (rendered with `-` underlines).
     pub fn with_secondary(mut self, span: Span, label: impl Into<String>) -> Self {
         self.labels.push(Label {
             span,
@@ -62,11 +69,13 @@ impl Diagnostic {
         self
     }
 
+    /// Adds a `help: …` line.
     pub fn with_help(mut self, help: impl Into<String>) -> Self {
         self.help.push(help.into());
         self
     }
 
+    /// Adds a `note: …` line.
     pub fn with_note(mut self, note: impl Into<String>) -> Self {
         self.notes.push(note.into());
         self
@@ -80,6 +89,32 @@ impl Diagnostic {
             .or(self.labels.first())
             .map(|l| l.span)
     }
+
+    /// Where the primary span is, resolved against the files it points into.
+    pub fn location(&self, sources: &SourceMap) -> Option<Location> {
+        sources.location(self.span()?)
+    }
+
+    /// This diagnostic alone, rendered like rustc (see [`render`]).
+    pub fn render(&self, sources: &SourceMap) -> String {
+        render(std::slice::from_ref(self), sources)
+    }
+}
+
+/// A span resolved to its file and 1-based line/column positions, for
+/// tools that report diagnostics as data (editors, CI annotations).
+///
+/// `end_line`/`end_column` is the position just past the span's last
+/// character, so a one-character span on column 5 ends at column 6.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// The name the file was compiled under (a prelude file's own name
+    /// when the span points into the prelude).
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub end_line: usize,
+    pub end_column: usize,
 }
 
 /// A source file known to the renderer.
@@ -98,12 +133,14 @@ pub struct SourceMap {
 }
 
 impl SourceMap {
+    /// A map holding one file at base 0.
     pub fn new(name: &str, text: &str) -> Self {
         let mut map = SourceMap::default();
         map.add(name, text, 0);
         map
     }
 
+    /// Adds a file whose spans start at `base`.
     pub fn add(&mut self, name: &str, text: &str, base: u32) {
         self.files.push(SourceFile {
             name: name.to_string(),
@@ -123,6 +160,24 @@ impl SourceMap {
         let start = (span.start - file.base) as usize;
         let end = ((span.end.max(span.start) - file.base) as usize).min(file.text.len());
         Some((index, start.min(end)..end))
+    }
+
+    /// Where `span` starts and ends, as 1-based lines and columns (columns
+    /// count characters, not bytes); `None` for a span in no known file.
+    pub fn location(&self, span: Span) -> Option<Location> {
+        let (file, line, column) = self.line_col(span)?;
+        let end = Span {
+            start: span.end.max(span.start),
+            end: span.end.max(span.start),
+        };
+        let (_, end_line, end_column) = self.line_col(end)?;
+        Some(Location {
+            file,
+            line,
+            column,
+            end_line,
+            end_column,
+        })
     }
 
     /// 1-based line and column (in characters) of a span's start.

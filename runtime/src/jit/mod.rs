@@ -6,7 +6,7 @@
 //! drop). Evaluation is safe: lengths and the param block are checked, any
 //! point count works (the last `n % 4` points go through a padded buffer),
 //! and [`JitShader::eval_grad_grid`] spreads the rows of an image over
-//! threads with rayon. The one `unsafe` block lives in [`native`].
+//! threads with rayon. The one `unsafe` block lives in `native.rs`.
 
 mod native;
 
@@ -114,6 +114,40 @@ pub struct CompileTimes {
 }
 
 /// A shader compiled to native code.
+///
+/// ```
+/// use wrinkle_runtime::jit::JitShader;
+///
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let shader = wrinkle_compiler::compile(
+///     "param amp: float = 2.0;
+///      fn height(u: float, v: float) -> float { return amp * u * v; }",
+///     "product.bump",
+/// )?;
+/// let jit = JitShader::compile(&shader.module)?;
+///
+/// // Any number of points; structure of arrays in and out.
+/// let (u, v) = ([0.5, 0.25, 1.0], [0.25, 1.0, 0.0]);
+/// let (mut f, mut f_u, mut f_v) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+/// let mut values = shader.default_params();
+/// shader.set_param_text(&mut values, "amp", "4")?;
+/// jit.eval_grad(&values, &u, &v, &mut f, &mut f_u, &mut f_v)?;
+/// assert_eq!(f, [0.5, 1.0, 0.0]); // 4·u·v
+/// assert_eq!(f_u, [1.0, 4.0, 0.0]); // 4·v
+/// assert_eq!(f_v, [2.0, 1.0, 4.0]); // 4·u
+///
+/// // The JIT agrees with the reference interpreter.
+/// assert_eq!(shader.eval_grad(&values, 0.25, 1.0)?, [f[1], f_u[1], f_v[1]]);
+///
+/// // A whole normal-map grid: pixel (i, j) samples ((i+0.5)/W, 1-(j+0.5)/H).
+/// let (width, height) = (4, 2);
+/// let mut grid = vec![vec![0.0; width * height]; 3];
+/// let [gf, gu, gv] = &mut grid[..] else { unreachable!() };
+/// jit.eval_grad_grid(&values, width, height, gf, gu, gv)?;
+/// assert_eq!(gf[0], 4.0 * 0.125 * 0.75);
+/// # Ok(())
+/// # }
+/// ```
 pub struct JitShader {
     code: native::NativeCode,
     /// Kernel index of each [`Entry`], when present.

@@ -9,8 +9,8 @@
 //! Language values are structure-of-arrays too: a `vecN` is N `f32x4` SSA
 //! values, an `int` an `i32x4`, a `bool` an `i32x4` lane mask (all ones or
 //! zero). Control flow whose condition differs between lanes is predicated
-//! (see [`translate`]); transcendental functions are inline polynomials
-//! (see [`math`]), so the kernel never calls out.
+//! (see `translate.rs`); transcendental functions are inline polynomials
+//! (see `math.rs`), so the kernel never calls out.
 //!
 //! This module only builds Cranelift IR; compiling and running it is the
 //! runtime's job (`wrinkle_runtime::jit`).
