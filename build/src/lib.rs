@@ -27,9 +27,8 @@
 //! `build.rs` (with `wrinkle-build` in `[build-dependencies]`):
 //!
 //! ```no_run
-//! fn main() {
-//!     wrinkle_build::build("shaders");
-//! }
+//! // In `fn main()` of build.rs: every shaders/*.bump into OUT_DIR.
+//! wrinkle_build::build("shaders");
 //! ```
 //!
 //! `src/main.rs` (with `bytemuck` and its `derive` feature in
