@@ -1,0 +1,56 @@
+//! `wgpu-sphere [OUT.png] [--size N] [--freq F] [--amp A]`: renders the
+//! bump-mapped sphere headless and writes a PNG (default `wgpu-sphere.png`).
+//! Exit status 2 when there is no Vulkan adapter, 1 on any other error.
+
+use wgpu_sphere::{RenderError, RipplesParams, render};
+
+fn main() {
+    // Mesa's Vulkan loader warns without a runtime dir; give it a private one.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let dir = std::env::temp_dir().join(format!("wgpu-sphere-xdg-{}", std::process::id()));
+        if std::fs::create_dir_all(&dir).is_ok() {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            // SAFETY: still single-threaded: nothing else reads the environment yet.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    }
+    if let Err((code, message)) = run() {
+        eprintln!("error: {message}");
+        std::process::exit(code);
+    }
+}
+
+fn run() -> Result<(), (i32, String)> {
+    let mut output = String::from("wgpu-sphere.png");
+    let mut size = 512u32;
+    let mut params = RipplesParams::default();
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        let mut value = |name: &str| {
+            args.next()
+                .ok_or_else(|| (1, format!("{name} needs a value")))
+        };
+        match arg.as_str() {
+            "--size" => size = parse(&value("--size")?)?,
+            "--freq" => params.freq = parse(&value("--freq")?)?,
+            "--amp" => params.amp = parse(&value("--amp")?)?,
+            _ if arg.starts_with('-') => return Err((1, format!("unknown option {arg}"))),
+            _ => output = arg,
+        }
+    }
+    let image = render(&params, size).map_err(|e| match e {
+        RenderError::NoAdapter(_) => (2, e.to_string()),
+        _ => (1, e.to_string()),
+    })?;
+    image
+        .save(&output)
+        .map_err(|e| (1, format!("cannot write {output}: {e}")))?;
+    println!("wrote {output} ({size}x{size})");
+    Ok(())
+}
+
+fn parse<T: std::str::FromStr>(text: &str) -> Result<T, (i32, String)> {
+    text.parse()
+        .map_err(|_| (1, format!("`{text}` is not a valid value")))
+}
