@@ -190,6 +190,12 @@ impl Compiled {
         name: &str,
         value: ir::ConstValue,
     ) -> Result<(), ParamError> {
+        if values.values.len() != self.module.params.len() {
+            return Err(ParamError::ForeignValues {
+                params: self.module.params.len(),
+                values: values.values.len(),
+            });
+        }
         let Some(index) = self.module.params.iter().position(|p| p.name == name) else {
             return Err(ParamError::Unknown {
                 name: name.to_string(),
@@ -199,9 +205,10 @@ impl Compiled {
         let (Some(param), Some(slot)) =
             (self.module.params.get(index), values.values.get_mut(index))
         else {
-            return Err(ParamError::Syntax(format!(
-                "{name}: the values do not belong to this shader"
-            )));
+            return Err(ParamError::ForeignValues {
+                params: self.module.params.len(),
+                values: values.values.len(),
+            });
         };
         let text = || match &value {
             ir::ConstValue::Bool(b) => b.to_string(),
@@ -447,4 +454,68 @@ pub fn eval_grad(
         c.get(1).copied().unwrap_or(f32::NAN),
         c.get(2).copied().unwrap_or(f32::NAN),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+    use ir::ConstValue;
+
+    const SHADER: &str = "param k: float = 1.0 in 0.0..2.0;\nparam n: int = 3;\n\
+                          fn height(u: float, v: float) -> float { return k * u + float(n); }";
+
+    #[test]
+    fn set_param_checks_name_type_finiteness_range_and_owner() {
+        let shader = compile(SHADER, "t.bump").unwrap();
+        let mut values = shader.default_params();
+        shader
+            .set_param(&mut values, "k", ConstValue::Float(vec![1.5]))
+            .unwrap();
+        assert_eq!(values.values[0], ConstValue::Float(vec![1.5]));
+        let err = |r: Result<(), ParamError>| r.unwrap_err();
+        assert!(matches!(
+            err(shader.set_param(&mut values, "q", ConstValue::Int(1))),
+            ParamError::Unknown { .. }
+        ));
+        assert!(matches!(
+            err(shader.set_param(&mut values, "n", ConstValue::Float(vec![1.0]))),
+            ParamError::BadValue { .. }
+        ));
+        assert!(matches!(
+            err(shader.set_param(&mut values, "k", ConstValue::Float(vec![f32::NAN]))),
+            ParamError::NotFinite { .. }
+        ));
+        assert!(matches!(
+            err(shader.set_param(&mut values, "k", ConstValue::Float(vec![2.5]))),
+            ParamError::OutOfRange { .. }
+        ));
+        let mut foreign = ir::ParamValues { values: Vec::new() };
+        let e = err(shader.set_param(&mut foreign, "k", ConstValue::Float(vec![1.0])));
+        assert!(
+            e.to_string()
+                .contains("0 param value(s) for a shader with 2"),
+            "{e}"
+        );
+        // Refused values leave the old ones in place.
+        assert_eq!(values.values[0], ConstValue::Float(vec![1.5]));
+        assert_eq!(
+            shader.eval_grad(&values, 2.0, 0.0).unwrap(),
+            [6.0, 1.5, 0.0]
+        );
+    }
+
+    #[test]
+    fn emit_text_refuses_binary_targets() {
+        let shader = compile(SHADER, "t.bump").unwrap();
+        let options = back::wgsl::Options::default();
+        assert!(shader.emit_text(back::wgsl::Target::Spv, &options).is_err());
+        assert!(
+            !shader
+                .emit(back::wgsl::Target::Spv, &options)
+                .unwrap()
+                .is_empty()
+        );
+        assert!(shader.to_wgsl(&options).unwrap().contains("fn height("));
+    }
 }

@@ -26,6 +26,11 @@ pub enum ParamError {
         lo: f64,
         hi: f64,
     },
+    /// The values were made for a shader with a different number of params.
+    ForeignValues {
+        params: usize,
+        values: usize,
+    },
 }
 
 impl fmt::Display for ParamError {
@@ -58,6 +63,11 @@ impl fmt::Display for ParamError {
             } => {
                 write!(f, "param `{name}`: {value} is outside its range {lo}..{hi}")
             }
+            ParamError::ForeignValues { params, values } => write!(
+                f,
+                "{values} param value(s) for a shader with {params} param(s): \
+                 start from this shader's defaults"
+            ),
         }
     }
 }
