@@ -156,19 +156,21 @@ pub fn build_with(src_dir: impl AsRef<Path>, options: &Options) -> Vec<Compiled>
             compiled
         }
         Err(error) => {
-            eprint!("{}", cargo_report(&error));
+            // Directives go to stdout (cargo reads them there); the
+            // rendered diagnostics to stderr, which cargo shows on failure.
+            print!("{}", cargo_warnings(&error));
+            eprintln!("{error}");
             std::process::exit(1);
         }
     }
 }
 
-/// What [`build`] prints to stderr for `error`: the full text, then one
-/// `cargo:warning=` line per headline so the cause also shows in cargo's
-/// summary.
-pub fn cargo_report(error: &BuildError) -> String {
-    let text = error.to_string();
-    let mut out = format!("{text}\n");
-    for line in text.lines().filter(|l| l.starts_with("error")) {
+/// The `cargo:warning=` directives [`build`] prints for `error`: one per
+/// headline (`error: …` line), so the cause also shows in cargo's summary.
+/// The full rendered text goes to stderr.
+pub fn cargo_warnings(error: &BuildError) -> String {
+    let mut out = String::new();
+    for line in error.to_string().lines().filter(|l| l.starts_with("error")) {
         let _ = writeln!(out, "cargo:warning={line}");
     }
     out
@@ -676,9 +678,10 @@ mod tests {
         assert!(path.ends_with("broken.bump"));
         assert!(rendered.contains("broken.bump:2:16"), "{rendered}");
         assert!(rendered.contains("nope"), "{rendered}");
-        let report = cargo_report(&error);
-        assert!(report.starts_with("error"), "{report}");
-        assert!(report.contains("\ncargo:warning=error"), "{report}");
+        assert!(error.to_string().starts_with("error: "), "{error}");
+        let warnings = cargo_warnings(&error);
+        assert_eq!(warnings.lines().count(), 1, "{warnings}");
+        assert!(warnings.starts_with("cargo:warning=error: "), "{warnings}");
         // The good file was still compiled, without a params struct.
         let fine = std::fs::read_to_string(dir.join("out/fine_params.rs")).unwrap();
         assert!(fine.contains("pub const FINE_WGSL: &str = r#\""));
