@@ -394,10 +394,21 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     if !dir.is_dir() {
+        let why = if dir.exists() {
+            "is not a folder"
+        } else {
+            "does not exist"
+        };
         return Err(Failure(format!(
-            "error: cannot write {}: the folder {} does not exist",
+            "error: cannot write {}: the folder {} {why}",
             path.display(),
             dir.display()
+        )));
+    }
+    if path.is_dir() {
+        return Err(Failure(format!(
+            "error: cannot write {}: it is a folder (name the output file)",
+            path.display()
         )));
     }
     let name = path

@@ -1,0 +1,509 @@
+//! Differential test: random well-typed programs (`support/bumpgen.rs`, every
+//! construct of the language) run on the reference interpreter, the
+//! Cranelift JIT and WGSL on a Vulkan adapter (lavapipe in CI), at random
+//! points and with default and non-default params. The back ends must agree
+//! with the interpreter within SPEC §9 (1e-5 relative or 1e-6 absolute),
+//! and autodiff must agree with finite differences of the interpreter's
+//! `height` wherever the function is smooth there.
+//!
+//! Two things are not bugs and are excused, visibly counted:
+//! - a mismatch at a point where the interpreter's own output jumps within
+//!   1e-4 of it (a 1-ulp difference in a transcendental moves `floor`,
+//!   `step`, a hash cell or a comparison across its edge; chaotic programs
+//!   like `sin(1000 * x)` amplify an ulp the same way);
+//! - on the GPU only, a point whose reference value is not finite or huge:
+//!   WGSL lets implementations assume there are no infinities or NaNs.
+//!
+//! 256 programs by default; `WRINKLE_DIFF_CASES=5000 cargo test --test
+//! differential` runs more, `PROPTEST_RNG_SEED=N` another seed. Without a
+//! Vulkan adapter the GPU part is skipped with a message (fails under
+//! `CI=true`). A failure shrinks to a minimal program and prints its source.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+#[path = "support/bumpgen.rs"]
+mod bumpgen;
+#[path = "../compiler/tests/wgsl_support/gpu.rs"]
+#[allow(dead_code)]
+mod gpu;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, OnceLock, mpsc};
+use std::time::{Duration, Instant};
+
+use bumpgen::Program;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed, TestRunner};
+use wrinkle_compiler::back::wgsl::{Options, Target};
+use wrinkle_compiler::interp::{Interpreter, Value};
+use wrinkle_compiler::ir::{Module, ParamValues};
+use wrinkle_runtime::jit::JitShader;
+
+/// SPEC §9: 1e-5 relative or 1e-6 absolute; NaN matches NaN, infinities exactly.
+fn close(got: f32, want: f32) -> bool {
+    if want.is_nan() || got.is_nan() {
+        return want.is_nan() && got.is_nan();
+    }
+    if want.is_infinite() || got.is_infinite() {
+        return want == got;
+    }
+    (got - want).abs() <= (1e-5 * want.abs()).max(1e-6)
+}
+
+/// Counters printed at the end (so a run shows what it really compared).
+#[derive(Default, Debug)]
+struct Stats {
+    programs: usize,
+    points: usize,
+    gpu_points: usize,
+    gpu_skipped_nonfinite: usize,
+    excused_jumps: usize,
+    fd_checked: usize,
+    fd_not_smooth: usize,
+    rejected_limits: usize,
+    /// Programs whose WGSL naga's WGSL front end refuses to const-evaluate
+    /// (a known back-end bug: see `wgsl_const_eval_rejected`).
+    wgsl_const_eval_rejected: usize,
+    /// Programs too large for the GPU part (see `GPU_MAX_EXPRS`).
+    gpu_skipped_large: usize,
+    /// GPU runs that timed out (see `GPU_TIMEOUT`).
+    gpu_stalls: usize,
+    slowest: f64,
+    /// Seconds spent compiling, in the JIT, in the interpreter, on the GPU.
+    seconds: [f64; 4],
+}
+
+fn timed<R>(phase: usize, f: impl FnOnce() -> R) -> R {
+    let start = Instant::now();
+    let r = f();
+    let spent = start.elapsed().as_secs_f64();
+    stats(|s| s.seconds[phase] += spent);
+    r
+}
+
+static STATS: Mutex<Option<Stats>> = Mutex::new(None);
+
+fn stats<R>(f: impl FnOnce(&mut Stats) -> R) -> R {
+    let mut guard = STATS.lock().unwrap();
+    f(guard.get_or_insert_with(Stats::default))
+}
+
+fn device() -> Option<&'static gpu::Gpu> {
+    static GPU: OnceLock<Option<gpu::Gpu>> = OnceLock::new();
+    GPU.get_or_init(|| gpu::gpu("differential")).as_ref()
+}
+
+/// The interpreter over one module and param set.
+struct Reference<'a> {
+    height: Interpreter<'a>,
+    grad: Interpreter<'a>,
+    albedo: Option<Interpreter<'a>>,
+}
+
+impl<'a> Reference<'a> {
+    fn new(module: &'a Module, params: &ParamValues) -> Self {
+        Reference {
+            height: Interpreter::new(&module.height, params).unwrap(),
+            grad: Interpreter::new(&module.height_grad, params).unwrap(),
+            albedo: module
+                .albedo
+                .as_ref()
+                .map(|a| Interpreter::new(a, params).unwrap()),
+        }
+    }
+
+    fn call(i: &mut Interpreter<'_>, u: f32, v: f32) -> Vec<f32> {
+        i.eval(&[Value::Float(u), Value::Float(v)])
+            .unwrap_or_else(|e| panic!("interpreter: {e:?}"))
+            .components()
+            .to_vec()
+    }
+
+    /// F, F_u, F_v (from height_grad), then albedo rgb (zeros when absent).
+    fn outputs(&mut self, u: f32, v: f32) -> [f32; 6] {
+        let g = Self::call(&mut self.grad, u, v);
+        let a = match &mut self.albedo {
+            Some(i) => Self::call(i, u, v),
+            None => vec![0.0; 3],
+        };
+        [g[0], g[1], g[2], a[0], a[1], a[2]]
+    }
+
+    fn height(&mut self, u: f32, v: f32) -> f32 {
+        Self::call(&mut self.height, u, v)[0]
+    }
+
+    /// Whether output `k` (or F) jumps within 1e-4 of (u, v).
+    fn jumps(&mut self, u: f32, v: f32, k: usize) -> bool {
+        let centre = self.outputs(u, v);
+        let d = 1e-4;
+        [(d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)]
+            .iter()
+            .any(|&(du, dv)| {
+                let n = self.outputs(u + du, v + dv);
+                [0, k].iter().any(|&c| {
+                    let (a, b) = (centre[c], n[c]);
+                    !(a.is_finite() && b.is_finite()) || (a - b).abs() > 1e-2 * (1.0 + a.abs())
+                })
+            })
+    }
+
+    /// Autodiff vs central differences of `height` in f32 (Richardson over
+    /// h = 4e-3, 2e-3, 1e-3): checked only where two extrapolations agree
+    /// (the function is smooth at this scale); 2e-2 relative.
+    fn check_fd(&mut self, u: f32, v: f32, grad: [f32; 3]) -> Result<bool, String> {
+        let mut checked = false;
+        for (axis, want) in [(0, grad[1]), (1, grad[2])] {
+            let mut at = |t: f32| {
+                if axis == 0 {
+                    f64::from(self.height(u + t, v))
+                } else {
+                    f64::from(self.height(u, v + t))
+                }
+            };
+            let mut central = |h: f32| (at(h) - at(-h)) / (2.0 * f64::from(h));
+            let (c4, c2, c1) = (central(4e-3), central(2e-3), central(1e-3));
+            let (r1, r2) = ((4.0 * c2 - c4) / 3.0, (4.0 * c1 - c2) / 3.0);
+            let scale = 1.0 + r2.abs() + f64::from(grad[0].abs());
+            if !(r1.is_finite() && r2.is_finite()) || (r1 - r2).abs() > 1e-3 * scale || scale > 1e3
+            {
+                continue;
+            }
+            checked = true;
+            if (f64::from(want) - r2).abs() > 2e-2 * scale {
+                return Err(format!(
+                    "d/d{} by autodiff {want}, by finite differences {r2} (h-steps {c4} {c2} {c1})",
+                    ["u", "v"][axis]
+                ));
+            }
+        }
+        Ok(checked)
+    }
+}
+
+/// Lavapipe's shader compiler takes minutes on the largest generated
+/// programs (noise inlined many times over): those skip the GPU, counted.
+const GPU_MAX_EXPRS: usize = 2500;
+
+const NAMES: [&str; 6] = ["F", "F_u", "F_v", "albedo.r", "albedo.g", "albedo.b"];
+
+fn check(p: &Program) -> Result<(), TestCaseError> {
+    let started = Instant::now();
+    let result = check_program(p);
+    let spent = started.elapsed().as_secs_f64();
+    if spent > 2.0 {
+        eprintln!("differential: slow program ({spent:.1}s):\n{}", p.source());
+    }
+    stats(|s| s.slowest = s.slowest.max(spent));
+    result
+}
+
+fn check_program(p: &Program) -> Result<(), TestCaseError> {
+    let source = p.source();
+    let compiled = match timed(0, || wrinkle_compiler::compile(&source, "generated.bump")) {
+        Ok(c) => c,
+        Err(e) => {
+            let text = e.render();
+            // Runtime-bounded loops around noise can exceed the cost limit:
+            // a correct refusal, not a generator bug.
+            if text.contains("operations") {
+                stats(|s| s.rejected_limits += 1);
+                return Err(TestCaseError::reject("over the cost limit"));
+            }
+            return Err(TestCaseError::fail(format!(
+                "generated program does not compile:\n{text}\n{source}"
+            )));
+        }
+    };
+    let module = &compiled.module;
+    let jit = timed(1, || JitShader::compile(module))
+        .map_err(|e| TestCaseError::fail(format!("JIT compile: {e}\n{source}")))?;
+    let mut param_sets = vec![ParamValues::defaults(module)];
+    for k in 0..p.param_sets.len() {
+        let mut values = ParamValues::defaults(module);
+        for a in p.assignments(k) {
+            wrinkle_compiler::params::apply_assignment(module, &mut values, &a)
+                .map_err(|e| TestCaseError::fail(format!("param {a}: {e:?}\n{source}")))?;
+        }
+        param_sets.push(values);
+    }
+    let us: Vec<f32> = p.points.iter().map(|q| q.0).collect();
+    let vs: Vec<f32> = p.points.iter().map(|q| q.1).collect();
+    let n = us.len();
+    for params in &param_sets {
+        let mut reference = timed(2, || Reference::new(module, params));
+        let want: Vec<[f32; 6]> = timed(2, || {
+            (0..n).map(|i| reference.outputs(us[i], vs[i])).collect()
+        });
+        let context = |i: usize| {
+            format!(
+                "at ({}, {}) with params {:?}\n{source}",
+                us[i], vs[i], params.values
+            )
+        };
+
+        let (mut f, mut du, mut dv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        jit.eval_grad(params, &us, &vs, &mut f, &mut du, &mut dv)
+            .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
+        let mut h = vec![0.0; n];
+        jit.eval_height(params, &us, &vs, &mut h)
+            .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
+        let (mut r, mut g, mut b) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        if module.albedo.is_some() {
+            jit.eval_albedo(params, &us, &vs, &mut r, &mut g, &mut b)
+                .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
+        }
+        for i in 0..n {
+            let got = [f[i], du[i], dv[i], r[i], g[i], b[i]];
+            for k in 0..6 {
+                if !close(got[k], want[i][k]) {
+                    if reference.jumps(us[i], vs[i], k) {
+                        stats(|s| s.excused_jumps += 1);
+                        continue;
+                    }
+                    return Err(TestCaseError::fail(format!(
+                        "JIT {} = {} but the interpreter says {} {}",
+                        NAMES[k],
+                        got[k],
+                        want[i][k],
+                        context(i)
+                    )));
+                }
+            }
+            if !close(h[i], want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
+                return Err(TestCaseError::fail(format!(
+                    "JIT height = {} but the interpreter says {} {}",
+                    h[i],
+                    want[i][0],
+                    context(i)
+                )));
+            }
+            let interp_height = reference.height(us[i], vs[i]);
+            if !close(interp_height, want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
+                return Err(TestCaseError::fail(format!(
+                    "interpreter height = {interp_height} but its height_grad F = {} {}",
+                    want[i][0],
+                    context(i)
+                )));
+            }
+            match timed(2, || {
+                reference.check_fd(us[i], vs[i], [want[i][0], want[i][1], want[i][2]])
+            }) {
+                Ok(true) => stats(|s| s.fd_checked += 1),
+                Ok(false) => stats(|s| s.fd_not_smooth += 1),
+                Err(message) => {
+                    return Err(TestCaseError::fail(format!("{message} {}", context(i))));
+                }
+            }
+        }
+        stats(|s| s.points += n);
+
+        let exprs: usize = module.functions().map(|f| f.exprs.len()).sum();
+        if exprs > GPU_MAX_EXPRS {
+            stats(|s| s.gpu_skipped_large += 1);
+        } else if let Some(out) = timed(3, || on_gpu(module, params, &us, &vs, &source))? {
+            for i in 0..n {
+                let got = [
+                    out[i][1], out[i][2], out[i][3], out[i][4], out[i][5], out[i][6],
+                ];
+                for k in 0..6 {
+                    if !want[i][k].is_finite() || want[i][k].abs() > 1e30 {
+                        stats(|s| s.gpu_skipped_nonfinite += 1);
+                        continue;
+                    }
+                    if !close(got[k], want[i][k]) {
+                        if reference.jumps(us[i], vs[i], k) {
+                            stats(|s| s.excused_jumps += 1);
+                            continue;
+                        }
+                        return Err(TestCaseError::fail(format!(
+                            "WGSL {} = {} but the interpreter says {} {}",
+                            NAMES[k],
+                            got[k],
+                            want[i][k],
+                            context(i)
+                        )));
+                    }
+                }
+                if close(out[i][0], want[i][0]) || !want[i][0].is_finite() {
+                    continue;
+                }
+                if !reference.jumps(us[i], vs[i], 0) {
+                    return Err(TestCaseError::fail(format!(
+                        "WGSL height = {} but the interpreter says {} {}",
+                        out[i][0],
+                        want[i][0],
+                        context(i)
+                    )));
+                }
+            }
+            stats(|s| s.gpu_points += n);
+        }
+    }
+    stats(|s| s.programs += 1);
+    Ok(())
+}
+
+/// One GPU run, done by a worker thread so that a lavapipe pathology (its
+/// shader compiler takes minutes on a few generated programs) cannot stall
+/// the test: after `GPU_TIMEOUT` the program is printed, the GPU part is
+/// switched off for the rest of the run (the worker is still busy) and the
+/// CPU comparisons go on.
+struct GpuJob {
+    module: Module,
+    params: ParamValues,
+    points: Vec<[f32; 2]>,
+    reply: mpsc::Sender<Result<Vec<[f32; gpu::PROBE_VALUES]>, String>>,
+}
+
+const GPU_TIMEOUT: Duration = Duration::from_secs(20);
+static GPU_STALLED: AtomicBool = AtomicBool::new(false);
+
+fn gpu_worker() -> Option<&'static Mutex<mpsc::Sender<GpuJob>>> {
+    static WORKER: OnceLock<Option<Mutex<mpsc::Sender<GpuJob>>>> = OnceLock::new();
+    WORKER
+        .get_or_init(|| {
+            let gpu = device()?;
+            let (send, receive) = mpsc::channel::<GpuJob>();
+            std::thread::spawn(move || {
+                for job in receive {
+                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        gpu::run_probe(
+                            gpu,
+                            &job.module,
+                            &Options::default(),
+                            &job.params,
+                            &job.points,
+                        )
+                    }))
+                    .map_err(|e| {
+                        e.downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                            .unwrap_or_default()
+                    });
+                    let _ = job.reply.send(result);
+                }
+            });
+            Some(Mutex::new(send))
+        })
+        .as_ref()
+}
+
+/// The probe values at each point from WGSL, or `None` when the GPU part is
+/// skipped (no adapter, stalled, or the known const-eval rejection).
+fn on_gpu(
+    module: &Module,
+    params: &ParamValues,
+    us: &[f32],
+    vs: &[f32],
+    source: &str,
+) -> Result<Option<Vec<[f32; gpu::PROBE_VALUES]>>, TestCaseError> {
+    if GPU_STALLED.load(Ordering::Relaxed) || !wgsl_parses(module, source) {
+        return Ok(None);
+    }
+    let Some(worker) = gpu_worker() else {
+        return Ok(None);
+    };
+    let (reply, answer) = mpsc::channel();
+    let job = GpuJob {
+        module: module.clone(),
+        params: params.clone(),
+        points: us.iter().zip(vs).map(|(&u, &v)| [u, v]).collect(),
+        reply,
+    };
+    worker.lock().unwrap().send(job).unwrap();
+    let started = Instant::now();
+    let answer = answer.recv_timeout(GPU_TIMEOUT);
+    let spent = started.elapsed();
+    if spent > Duration::from_secs(3) {
+        eprintln!("differential: slow GPU run ({spent:?}):\n{source}");
+    }
+    match answer {
+        Ok(Ok(out)) => Ok(Some(out)),
+        Ok(Err(message)) => Err(TestCaseError::fail(format!(
+            "GPU run failed: {message}\n{source}"
+        ))),
+        Err(_) => {
+            GPU_STALLED.store(true, Ordering::Relaxed);
+            stats(|s| s.gpu_stalls += 1);
+            eprintln!(
+                "differential: the GPU took over {GPU_TIMEOUT:?} (lavapipe's compiler); GPU part OFF for the rest of this run. Program:\n{source}"
+            );
+            Ok(None)
+        }
+    }
+}
+
+/// Whether the generated WGSL re-parses. The one failure tolerated (counted,
+/// and the first one printed) is naga's WGSL front end rejecting a constant
+/// expression it evaluates to NaN or out of a builtin's domain, such as
+/// `sqrt(vec2(-1.5f))`: the back end emits unfolded constant operations
+/// inline (known bug, see `tests/shaders/ok/wgsl_const_domain.bump`).
+fn wgsl_parses(module: &Module, source: &str) -> bool {
+    let text = wrinkle_compiler::back::wgsl::write(module, Target::Wgsl, &Options::default())
+        .map(|b| String::from_utf8(b).unwrap())
+        .unwrap_or_else(|e| panic!("WGSL back end: {e}\n{source}"));
+    match naga::front::wgsl::parse_str(&text) {
+        Ok(_) => true,
+        Err(e) => {
+            let message = e.emit_to_string(&text);
+            let known = [
+                "out of valid range",
+                "NaN",
+                "infinite",
+                "Division by zero",
+                "overflow",
+            ];
+            assert!(
+                known.iter().any(|k| message.contains(k)),
+                "generated WGSL does not parse:\n{message}\n{source}"
+            );
+            let first = stats(|s| {
+                s.wgsl_const_eval_rejected += 1;
+                s.wgsl_const_eval_rejected == 1
+            });
+            if first {
+                eprintln!(
+                    "differential: WGSL const-eval rejection (GPU part skipped for such programs):\n{message}"
+                );
+            }
+            false
+        }
+    }
+}
+
+#[test]
+fn backends_agree_on_random_programs() {
+    let cases = std::env::var("WRINKLE_DIFF_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(256);
+    let mut config = Config::with_cases(cases);
+    config.rng_seed = match std::env::var("PROPTEST_RNG_SEED") {
+        Ok(s) => RngSeed::Fixed(s.parse().expect("PROPTEST_RNG_SEED is a number")),
+        Err(_) => RngSeed::Fixed(0xd1ff_5eed),
+    };
+    config.max_global_rejects = cases * 4;
+    config.failure_persistence = None;
+    let started = Instant::now();
+    let _ = device();
+    let mut runner = TestRunner::new(config);
+    let result = runner.run(&bumpgen::program(3), |p| check(&p));
+    let s = stats(std::mem::take);
+    eprintln!(
+        "differential: {cases} cases in {:.1}s: {s:?}",
+        started.elapsed().as_secs_f64()
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    assert!(
+        s.programs * 2 >= cases as usize,
+        "too few programs compiled and ran: {s:?}"
+    );
+    assert!(
+        s.fd_checked * 4 >= s.points,
+        "the finite-difference check saw too few smooth points: {s:?}"
+    );
+}
