@@ -28,7 +28,7 @@ mod bumpgen;
 mod gpu;
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Mutex, OnceLock, mpsc};
+use std::sync::{Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 use bumpgen::Program;
@@ -86,11 +86,6 @@ static STATS: Mutex<Option<Stats>> = Mutex::new(None);
 fn stats<R>(f: impl FnOnce(&mut Stats) -> R) -> R {
     let mut guard = STATS.lock().unwrap();
     f(guard.get_or_insert_with(Stats::default))
-}
-
-fn device() -> Option<&'static gpu::Gpu> {
-    static GPU: OnceLock<Option<gpu::Gpu>> = OnceLock::new();
-    GPU.get_or_init(|| gpu::gpu("differential")).as_ref()
 }
 
 /// The interpreter over one module and param set.
@@ -199,7 +194,18 @@ fn check(p: &Program) -> Result<(), TestCaseError> {
 }
 
 fn check_program(p: &Program) -> Result<(), TestCaseError> {
-    let source = p.source();
+    let assignments: Vec<Vec<String>> = (0..p.param_sets.len()).map(|k| p.assignments(k)).collect();
+    check_source(&p.source(), &p.points, &assignments)
+}
+
+/// The whole comparison for one source at `points`, with the defaults and
+/// then each list of `NAME=VALUE` assignments.
+fn check_source(
+    source: &str,
+    points: &[(f32, f32)],
+    assignments: &[Vec<String>],
+) -> Result<(), TestCaseError> {
+    let source = source.to_string();
     let compiled = match timed(0, || wrinkle_compiler::compile(&source, "generated.bump")) {
         Ok(c) => c,
         Err(e) => {
@@ -219,16 +225,16 @@ fn check_program(p: &Program) -> Result<(), TestCaseError> {
     let jit = timed(1, || JitShader::compile(module))
         .map_err(|e| TestCaseError::fail(format!("JIT compile: {e}\n{source}")))?;
     let mut param_sets = vec![ParamValues::defaults(module)];
-    for k in 0..p.param_sets.len() {
+    for set in assignments {
         let mut values = ParamValues::defaults(module);
-        for a in p.assignments(k) {
-            wrinkle_compiler::params::apply_assignment(module, &mut values, &a)
+        for a in set {
+            wrinkle_compiler::params::apply_assignment(module, &mut values, a)
                 .map_err(|e| TestCaseError::fail(format!("param {a}: {e:?}\n{source}")))?;
         }
         param_sets.push(values);
     }
-    let us: Vec<f32> = p.points.iter().map(|q| q.0).collect();
-    let vs: Vec<f32> = p.points.iter().map(|q| q.1).collect();
+    let us: Vec<f32> = points.iter().map(|q| q.0).collect();
+    let vs: Vec<f32> = points.iter().map(|q| q.1).collect();
     let n = us.len();
     for params in &param_sets {
         let mut reference = timed(2, || Reference::new(module, params));
@@ -356,39 +362,45 @@ struct GpuJob {
     reply: mpsc::Sender<Result<Vec<[f32; gpu::PROBE_VALUES]>, String>>,
 }
 
-const GPU_TIMEOUT: Duration = Duration::from_secs(20);
+const GPU_TIMEOUT: Duration = Duration::from_secs(10);
 static GPU_STALLED: AtomicBool = AtomicBool::new(false);
+/// The program that stalled last (its other param sets skip the GPU too).
+static STALLED_SOURCE: Mutex<Option<String>> = Mutex::new(None);
 
-fn gpu_worker() -> Option<&'static Mutex<mpsc::Sender<GpuJob>>> {
-    static WORKER: OnceLock<Option<Mutex<mpsc::Sender<GpuJob>>>> = OnceLock::new();
-    WORKER
-        .get_or_init(|| {
-            let gpu = device()?;
-            let (send, receive) = mpsc::channel::<GpuJob>();
-            std::thread::spawn(move || {
-                for job in receive {
-                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                        gpu::run_probe(
-                            gpu,
-                            &job.module,
-                            &Options::default(),
-                            &job.params,
-                            &job.points,
-                        )
-                    }))
-                    .map_err(|e| {
-                        e.downcast_ref::<String>()
-                            .cloned()
-                            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
-                            .unwrap_or_default()
-                    });
-                    let _ = job.reply.send(result);
-                }
+/// A worker thread owning its own device: a stalled one is abandoned and
+/// replaced (lavapipe compiles on the caller's thread, so the stall is
+/// confined to that device).
+fn spawn_worker() -> Option<mpsc::Sender<GpuJob>> {
+    let gpu = gpu::gpu("differential")?;
+    let (send, receive) = mpsc::channel::<GpuJob>();
+    std::thread::spawn(move || {
+        for job in receive {
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                gpu::run_probe(
+                    &gpu,
+                    &job.module,
+                    &Options::default(),
+                    &job.params,
+                    &job.points,
+                )
+            }))
+            .map_err(|e| {
+                e.downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default()
             });
-            Some(Mutex::new(send))
-        })
-        .as_ref()
+            let _ = job.reply.send(result);
+        }
+    });
+    Some(send)
 }
+
+/// The current worker (`None`: no adapter, or too many stalls).
+static WORKER: Mutex<Option<Option<mpsc::Sender<GpuJob>>>> = Mutex::new(None);
+
+/// After this many stalls the GPU part is switched off for the run.
+const MAX_GPU_STALLS: usize = 3;
 
 /// The probe values at each point from WGSL, or `None` when the GPU part is
 /// skipped (no adapter, stalled, or the known const-eval rejection).
@@ -399,10 +411,16 @@ fn on_gpu(
     vs: &[f32],
     source: &str,
 ) -> Result<Option<Vec<[f32; gpu::PROBE_VALUES]>>, TestCaseError> {
-    if GPU_STALLED.load(Ordering::Relaxed) || !wgsl_parses(module, source) {
+    let stalled_before = STALLED_SOURCE.lock().unwrap().as_deref() == Some(source);
+    if stalled_before || GPU_STALLED.load(Ordering::Relaxed) || !wgsl_parses(module, source) {
         return Ok(None);
     }
-    let Some(worker) = gpu_worker() else {
+    let Some(worker) = WORKER
+        .lock()
+        .unwrap()
+        .get_or_insert_with(spawn_worker)
+        .clone()
+    else {
         return Ok(None);
     };
     let (reply, answer) = mpsc::channel();
@@ -412,7 +430,7 @@ fn on_gpu(
         points: us.iter().zip(vs).map(|(&u, &v)| [u, v]).collect(),
         reply,
     };
-    worker.lock().unwrap().send(job).unwrap();
+    worker.send(job).unwrap();
     let started = Instant::now();
     let answer = answer.recv_timeout(GPU_TIMEOUT);
     let spent = started.elapsed();
@@ -425,10 +443,21 @@ fn on_gpu(
             "GPU run failed: {message}\n{source}"
         ))),
         Err(_) => {
-            GPU_STALLED.store(true, Ordering::Relaxed);
-            stats(|s| s.gpu_stalls += 1);
+            let stalls = stats(|s| {
+                s.gpu_stalls += 1;
+                s.gpu_stalls
+            });
+            let what = if stalls >= MAX_GPU_STALLS {
+                GPU_STALLED.store(true, Ordering::Relaxed);
+                "GPU part OFF for the rest of this run"
+            } else {
+                // Abandon the busy worker; the next program gets a new device.
+                *WORKER.lock().unwrap() = None;
+                *STALLED_SOURCE.lock().unwrap() = Some(source.to_string());
+                "skipped on the GPU, continuing on a fresh device"
+            };
             eprintln!(
-                "differential: the GPU took over {GPU_TIMEOUT:?} (lavapipe's compiler); GPU part OFF for the rest of this run. Program:\n{source}"
+                "differential: the GPU took over {GPU_TIMEOUT:?} (lavapipe's shader compiler); {what}. Program:\n{source}"
             );
             Ok(None)
         }
@@ -487,7 +516,8 @@ fn backends_agree_on_random_programs() {
     config.max_global_rejects = cases * 4;
     config.failure_persistence = None;
     let started = Instant::now();
-    let _ = device();
+    // Start the GPU worker (or print why the GPU part is skipped) up front.
+    WORKER.lock().unwrap().get_or_insert_with(spawn_worker);
     let mut runner = TestRunner::new(config);
     let result = runner.run(&bumpgen::program(3), |p| check(&p));
     let s = stats(std::mem::take);
@@ -505,5 +535,28 @@ fn backends_agree_on_random_programs() {
     assert!(
         s.fd_checked * 4 >= s.points,
         "the finite-difference check saw too few smooth points: {s:?}"
+    );
+}
+
+/// `WRINKLE_DIFF_REPLAY=FILE.bump cargo test --test differential replay`
+/// runs the same comparison on one file (a saved failure) at a fixed grid
+/// of points with its default params; without the variable it does nothing.
+#[test]
+fn replay() {
+    let Ok(path) = std::env::var("WRINKLE_DIFF_REPLAY") else {
+        return;
+    };
+    let source = std::fs::read_to_string(&path).unwrap();
+    let points: Vec<(f32, f32)> = (0..16)
+        .map(|k| (-1.8 + 0.23 * k as f32, 1.3 - 0.17 * k as f32))
+        .collect();
+    let started = Instant::now();
+    if let Err(e) = check_source(&source, &points, &[]) {
+        panic!("{e}");
+    }
+    eprintln!(
+        "replay of {path}: agreed in {:.1}s: {:?}",
+        started.elapsed().as_secs_f64(),
+        stats(std::mem::take)
     );
 }

@@ -254,7 +254,7 @@ pub struct Program {
 fn float_literal() -> impl Strategy<Value = f32> {
     prop_oneof![
         3 => (-256i32..=256).prop_map(|k| k as f32 / 64.0),
-        1 => prop::sample::select(vec![0.0f32, 1.0, -1.0, 0.5, 2.0, 3.0, 10.0, 0.001, 100.0, 3.14159]),
+        1 => prop::sample::select(vec![0.0f32, 1.0, -1.0, 0.5, 2.0, 3.0, 10.0, 0.001, 100.0, 2.5]),
     ]
 }
 
@@ -562,7 +562,7 @@ pub fn program(depth: usize) -> impl Strategy<Value = Program> {
                         .boxed(),
                 );
                 let args: Vec<String> = (0..ps.len()).map(|i| format!("{{{i}}}")).collect();
-                let mut s = sig(format!("{}({})", names[k], args.join(", ")), &ps, ret);
+                let mut s = sig(format!("{}({})", names[k], args.join(", ")), ps, ret);
                 s.weight = 6;
                 catalog.push(s);
             }

@@ -1,0 +1,299 @@
+//! Hostile inputs (issue 7), each refused with a clear message or handled,
+//! never a crash or a hang: every SPEC §8 limit at and beyond its edge, bad
+//! `--param` values, unwritable outputs, and awkward encodings (non-UTF-8,
+//! BOM, CRLF, tabs, empty and comment-only files) through the compiler API
+//! and the `wrinkle` binary. `tests/diagnostics.rs` and `tests/cli.rs` hold
+//! the first cases of several of these; this file covers the rest.
+//!
+//! Columns in diagnostics count characters, a tab being one column (as
+//! rustc does; documented in docs/language.md): an editor showing tabs as 4
+//! columns still agrees on the character offset.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn wrinkle(args: &[&str], stdin: Option<&[u8]>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    if let Some(bytes) = stdin {
+        let _ = child.stdin.take().unwrap().write_all(bytes);
+    } else {
+        drop(child.stdin.take());
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Compiles `source`, expecting a refusal whose rendering contains `needle`,
+/// within `limit` (a hostile input must be refused fast, not explored).
+fn refused(source: &str, needle: &str, limit: Duration) -> String {
+    let started = Instant::now();
+    let err = wrinkle_compiler::compile(source, "hostile.bump")
+        .err()
+        .unwrap_or_else(|| panic!("expected `{needle}`, but it compiled"));
+    let elapsed = started.elapsed();
+    let text = err.render();
+    assert!(text.contains(needle), "expected `{needle}` in:\n{text}");
+    assert!(text.contains("--> hostile.bump:"), "no location:\n{text}");
+    assert!(elapsed < limit, "took {elapsed:?} to refuse");
+    text
+}
+
+const FIVE_SECONDS: Duration = Duration::from_secs(5);
+
+fn height_returning(expr: &str) -> String {
+    format!("fn height(u: float, v: float) -> float {{ return {expr}; }}\n")
+}
+
+#[test]
+fn source_size_limit_is_exactly_one_mebibyte() {
+    let body = height_returning("u");
+    let pad = |total: usize| format!("{body}//{}", "x".repeat(total - body.len() - 2));
+    let at_limit = pad(wrinkle_compiler::MAX_SOURCE_BYTES);
+    assert_eq!(at_limit.len(), 1 << 20);
+    assert!(wrinkle_compiler::compile(&at_limit, "at.bump").is_ok());
+    let over = pad(wrinkle_compiler::MAX_SOURCE_BYTES + 1);
+    let text = refused(&over, "source file too large", FIVE_SECONDS);
+    assert!(
+        text.contains("1048577 bytes (the limit is 1 MiB)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn every_kind_of_nesting_counts_towards_the_depth_limit() {
+    let n = 300;
+    let parens = height_returning(&format!("{}u{}", "(".repeat(n), ")".repeat(n)));
+    let blocks = format!(
+        "fn height(u: float, v: float) -> float {{ {} return u; {} }}\n",
+        "{ ".repeat(n),
+        "} ".repeat(n)
+    );
+    let ifs = format!(
+        "fn height(u: float, v: float) -> float {{ var x = u; {} x = v; {} return x; }}\n",
+        "if u > 0.5 { ".repeat(n),
+        "} ".repeat(n)
+    );
+    let calls = height_returning(&format!("{}u{}", "abs(".repeat(n), ")".repeat(n)));
+    let args = height_returning(&format!("{}u{}", "min(v, ".repeat(n), ")".repeat(n)));
+    let ternaries = height_returning(&format!("{}u", "u > 0.5 ? v : ".repeat(n)));
+    let loops = format!(
+        "fn height(u: float, v: float) -> float {{ var x = u; {} x += v; {} return x; }}\n",
+        "for i in 0..1 { ".repeat(n),
+        "} ".repeat(n)
+    );
+    for (what, source) in [
+        ("parentheses", parens),
+        ("blocks", blocks),
+        ("ifs", ifs),
+        ("calls", calls),
+        ("call arguments", args),
+        ("ternaries", ternaries),
+        ("loops", loops),
+    ] {
+        let text = refused(&source, "nesting too deep", FIVE_SECONDS);
+        assert!(text.contains("more than 256 levels"), "{what}: {text}");
+    }
+    // Well inside the limit the same shapes compile.
+    let shallow = height_returning(&format!("{}u{}", "abs(".repeat(100), ")".repeat(100)));
+    assert!(wrinkle_compiler::compile(&shallow, "ok.bump").is_ok());
+}
+
+#[test]
+fn an_inlining_bomb_is_refused_without_expanding_it() {
+    // Thirty functions each calling the next twice: 2^30 calls if expanded.
+    let mut source = String::from("fn f30(x: float) -> float { return sin(x); }\n");
+    for k in (0..30).rev() {
+        source.push_str(&format!(
+            "fn f{k}(x: float) -> float {{ return f{}(x) + f{}(x * 0.5); }}\n",
+            k + 1,
+            k + 1
+        ));
+    }
+    source.push_str(&height_returning("f0(u)"));
+    let text = refused(&source, "program too large", FIVE_SECONDS);
+    assert!(text.contains("more than 1000000 operations"), "{text}");
+}
+
+#[test]
+fn nested_loops_whose_product_explodes_are_refused() {
+    // Constant bounds: 1024^3 iterations.
+    let constant = "fn height(u: float, v: float) -> float {\n    var s = 0.0;\n    for i in 0..1024 {\n        for j in 0..1024 {\n            for k in 0..1024 { s += u; }\n        }\n    }\n    return s;\n}\n";
+    refused(constant, "too expensive", FIVE_SECONDS);
+    // Runtime bounds count as 1024 each (SPEC §8).
+    let runtime = "fn height(u: float, v: float) -> float {\n    var s = 0.0;\n    let n = int(u * 10.0);\n    for i in 0..n {\n        for j in 0..n {\n            for k in 0..n { s += v; }\n        }\n    }\n    return s;\n}\n";
+    let text = refused(runtime, "too expensive", FIVE_SECONDS);
+    assert!(text.contains("the limit is 1e8"), "{text}");
+    // Loops in a function called from a loop multiply too.
+    let through_calls = "fn inner(x: float) -> float {\n    var s = 0.0;\n    for i in 0..1024 { for j in 0..1024 { s += x; } }\n    return s;\n}\nfn height(u: float, v: float) -> float {\n    var s = 0.0;\n    for k in 0..200 { s += inner(u); }\n    return s;\n}\n";
+    refused(through_calls, "too expensive", FIVE_SECONDS);
+    // Two nested runtime loops of cheap work stay under the limit.
+    let fine = "fn height(u: float, v: float) -> float {\n    var s = 0.0;\n    let n = int(u * 10.0);\n    for i in 0..n { for j in 0..n { s += v; } }\n    return s;\n}\n";
+    assert!(wrinkle_compiler::compile(fine, "fine.bump").is_ok());
+}
+
+#[test]
+fn long_flat_chains_of_every_operator_do_not_overflow_the_stack() {
+    let terms = 50_000;
+    for (op, expected_ok) in [(" * ", true), (" - ", true), (" / ", true)] {
+        let source = height_returning(&format!("u{}", format!("{op}u").repeat(terms - 1)));
+        let started = Instant::now();
+        let result = wrinkle_compiler::compile(&source, "flat.bump");
+        assert_eq!(result.is_ok(), expected_ok, "`{op}` chain");
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "`{op}` chain is slow"
+        );
+    }
+    // 50,000 comparisons joined by `&&` in a condition.
+    let condition = format!("u < 1.0{}", " && u < 1.0".repeat(terms - 1));
+    let source = height_returning(&format!("({condition}) ? u : v"));
+    let compiled =
+        wrinkle_compiler::compile(&source, "and.bump").expect("a flat && chain compiles");
+    let params = wrinkle_compiler::ir::ParamValues::defaults(&compiled.module);
+    let [f, ..] = wrinkle_compiler::eval_grad(&compiled.module, &params, 0.5, 0.25).unwrap();
+    assert_eq!(f, 0.5);
+    // An `else if` ladder nests one level per `if`: refused, not a crash.
+    let ladder = format!(
+        "fn height(u: float, v: float) -> float {{ var x = 0.0; if u < 0.0 {{ x = 1.0; }}{} return x; }}\n",
+        " else if u < 1.0 { x = 2.0; }".repeat(10_000)
+    );
+    refused(&ladder, "nesting too deep", FIVE_SECONDS);
+}
+
+#[test]
+fn bad_param_values_are_refused_naming_the_param() {
+    let src = b"param freq: float = 4.0 in 1.0..10.0;\nparam off: vec2 = vec2(0.0);\nparam n: int = 2 in 0..8;\nfn height(u: float, v: float) -> float { return sin(u * freq) + off.x * float(n); }\n";
+    for (arg, needles) in [
+        ("freq=-inf", &["freq", "not a finite number"][..]),
+        ("freq=NaN", &["freq", "not a finite number"]),
+        ("freq=1e40", &["freq", "not a finite number"]),
+        ("freq=0.5", &["freq", "outside its range 1..10"]),
+        ("freq=10.5", &["freq", "outside its range 1..10"]),
+        ("off=1,nan", &["off", "not a finite number"]),
+        ("off=inf,0", &["off", "not a finite number"]),
+        ("n=9", &["`n`", "outside its range 0..8"]),
+        ("n=-1", &["`n`", "outside its range 0..8"]),
+        ("n=3000000000", &["`n`"]),
+        ("n=nan", &["`n`", "is `int`"]),
+        ("freq=", &["freq"]),
+    ] {
+        let o = wrinkle(&["eval", "-", "--at", "0.5,0.5", "--param", arg], Some(src));
+        assert_eq!(o.status.code(), Some(1), "{arg}: {}", stderr(&o));
+        for needle in needles {
+            assert!(
+                stderr(&o).contains(needle),
+                "{arg}: `{needle}` missing from {}",
+                stderr(&o)
+            );
+        }
+        assert!(!stderr(&o).contains("panicked"), "{arg}: {}", stderr(&o));
+    }
+    // The edges of the range are inclusive.
+    for arg in ["freq=1", "freq=10", "n=0", "n=8"] {
+        let o = wrinkle(&["eval", "-", "--at", "0.5,0.5", "--param", arg], Some(src));
+        assert!(o.status.success(), "{arg}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn unwritable_or_missing_output_folders_fail_cleanly() {
+    let dir = std::env::temp_dir().join(format!("wrinkle-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let under_file = file.join("out.wgsl");
+    let missing = dir.join("missing").join("out.wgsl");
+    let cases: Vec<(String, &str)> = vec![
+        (missing.display().to_string(), "does not exist"),
+        (under_file.display().to_string(), "is not a folder"),
+        (dir.display().to_string(), "is a folder"),
+        // Even root cannot create files in sysfs.
+        ("/sys/out.wgsl".into(), "cannot write /sys/out.wgsl"),
+    ];
+    for (target, needle) in cases {
+        let o = wrinkle(&["compile", "examples/ripples.bump", "-o", &target], None);
+        assert_eq!(o.status.code(), Some(1), "{target}");
+        assert!(stderr(&o).contains(needle), "{target}: {}", stderr(&o));
+        assert!(
+            stderr(&o).starts_with("error: cannot write"),
+            "{target}: {}",
+            stderr(&o)
+        );
+    }
+    // Nothing was left behind: no temp files beside the outputs.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn awkward_encodings_through_the_command_line() {
+    // Non-UTF-8: refused with the byte offset, located.
+    let o = wrinkle(
+        &["check", "-"],
+        Some(b"fn height(u: float, v: float) -> float {\n    return u; \xc3\x28\n}\n"),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("not valid UTF-8"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("<stdin>:2:15"), "{}", stderr(&o));
+    // A BOM and CRLF line endings: accepted, and positions ignore both.
+    let o = wrinkle(
+        &["check", "-"],
+        Some(b"\xef\xbb\xbffn height(u: float, v: float) -> float {\r\n  return u;\r\n}\r\n"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = wrinkle(&["check", "-"], Some(b"\xef\xbb\xbf// bom\r\nfn height(u: float, v: float) -> float {\r\n  return nope;\r\n}\r\n"));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("<stdin>:3:10"), "{}", stderr(&o));
+    // A lone CR is no line break of its own, but not an error either.
+    let o = wrinkle(
+        &["eval", "-", "--at", "0.5,0.25"],
+        Some(b"fn height(u: float, v: float) -> float {\r  return u * v;\r}\r"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Tabs count one column each.
+    let o = wrinkle(
+        &["check", "-"],
+        Some(b"fn height(u: float, v: float) -> float {\n\treturn\tu +\twat;\n}\n"),
+    );
+    assert!(stderr(&o).contains("<stdin>:2:13"), "{}", stderr(&o));
+    // Empty, whitespace-only and comment-only files: no `height`, at 1:1.
+    for source in [
+        &b""[..],
+        b"\n\n",
+        b"// nothing\n/* here\n either */\n",
+        b"\xef\xbb\xbf",
+    ] {
+        let o = wrinkle(&["check", "-"], Some(source));
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            stderr(&o).contains("no `height` function"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(stderr(&o).contains("<stdin>:1:1"), "{}", stderr(&o));
+    }
+    // An unterminated comment at the very end is located, not a crash.
+    let o = wrinkle(
+        &["check", "-"],
+        Some(b"fn height(u: float, v: float) -> float { return u; }\n/*"),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("<stdin>:2:1"), "{}", stderr(&o));
+}
