@@ -13,6 +13,7 @@ lalrpop_util::lalrpop_mod!(
         clippy::unwrap_used,
         clippy::expect_used,
         clippy::panic,
+        clippy::indexing_slicing,
         unused
     )]
     grammar,

@@ -91,13 +91,21 @@ fn map(a: Slot, f: impl Fn(f32) -> f32) -> Slot {
 #[inline(always)]
 fn map2(a: Slot, b: Slot, f: impl Fn(f32, f32) -> f32) -> Slot {
     let (x, y) = (a.floats(), b.floats());
-    Slot::from_floats(std::array::from_fn(|i| f(x[i], y[i])))
+    let mut out = [0.0; 4];
+    for (o, (&x, &y)) in out.iter_mut().zip(x.iter().zip(&y)) {
+        *o = f(x, y);
+    }
+    Slot::from_floats(out)
 }
 
 #[inline(always)]
 fn map3(a: Slot, b: Slot, c: Slot, f: impl Fn(f32, f32, f32) -> f32) -> Slot {
     let (x, y, z) = (a.floats(), b.floats(), c.floats());
-    Slot::from_floats(std::array::from_fn(|i| f(x[i], y[i], z[i])))
+    let mut out = [0.0; 4];
+    for (o, ((&x, &y), &z)) in out.iter_mut().zip(x.iter().zip(&y).zip(&z)) {
+        *o = f(x, y, z);
+    }
+    Slot::from_floats(out)
 }
 
 #[inline(always)]

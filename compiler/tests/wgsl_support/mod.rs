@@ -1,7 +1,13 @@
 //! Shared helpers for the WGSL back-end tests: a small IR builder for
 //! hand-written modules, a set of test programs with their closed forms,
 //! and naga round-trip checks.
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    dead_code,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 pub mod gpu;
 pub mod programs;
