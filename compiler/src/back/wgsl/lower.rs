@@ -70,6 +70,9 @@ pub(super) fn lower_function(
         globals,
         function,
         values: vec![None; function.exprs.len()],
+        constant: vec![false; function.exprs.len()],
+        float_constants: vec![None; function.exprs.len()],
+        laundered: Vec::new(),
         locals,
         args,
     };
@@ -96,6 +99,14 @@ struct Lowerer<'a, 't> {
     function: &'a ir::Function,
     /// The naga value of each IR expression, once evaluated.
     values: Vec<Option<Expr>>,
+    /// Whether each IR expression is a WGSL constant expression: a finite
+    /// literal, or splats, composes and swizzles of them.
+    constant: Vec<bool>,
+    /// The components of each constant float expression.
+    float_constants: Vec<Option<Vec<f32>>>,
+    /// Run-time copies of the operands of the operation being lowered, when
+    /// they are all constant (see [`FnBuilder::opaque`]).
+    laundered: Vec<(ir::ExprId, Expr)>,
     /// Pointer to each IR local.
     locals: Vec<Expr>,
     /// `u` and `v`.
@@ -110,6 +121,9 @@ impl Lowerer<'_, '_> {
     }
 
     fn value(&self, id: ir::ExprId) -> Result<Expr, WgslError> {
+        if let Some(&(_, copy)) = self.laundered.iter().find(|(operand, _)| *operand == id) {
+            return Ok(copy);
+        }
         self.values
             .get(id.index())
             .copied()
@@ -279,7 +293,53 @@ impl Lowerer<'_, '_> {
             return Err(self.malformed(format!("expression {} evaluated twice", id.0)));
         }
         self.b.span = span_of(expr.span);
-        let value = self.expr(expr)?;
+        let operands = crate::proc::operands(&expr.kind);
+        let all_constant = !operands.is_empty()
+            && operands
+                .iter()
+                .all(|o| self.constant.get(o.index()).copied().unwrap_or(false));
+        let structural = matches!(
+            expr.kind,
+            ExprKind::Splat(_)
+                | ExprKind::Compose(_)
+                | ExprKind::Extract(..)
+                | ExprKind::Swizzle(..)
+        );
+        let is_constant = match &expr.kind {
+            ExprKind::Literal(ir::Literal::Float(x)) => x.is_finite(),
+            ExprKind::Literal(_) => true,
+            _ => structural && all_constant,
+        };
+        if (all_constant && !structural) || self.folds_to_nonfinite(&expr.kind) {
+            // An operation on constants only: WGSL would fold it at shader
+            // creation, and reject it, since the optimiser leaves such an
+            // operation only when its value is NaN or infinite. Or a builtin
+            // whose lowering combines two constant operands on their own
+            // into a non-finite constant (see `folds_to_nonfinite`).
+            for &operand in &operands {
+                if !self.constant.get(operand.index()).copied().unwrap_or(false) {
+                    continue;
+                }
+                let value = self.value(operand)?;
+                let ty = self.b.types.of(function.ty(operand));
+                let copy = self.b.opaque(value, ty);
+                self.laundered.push((operand, copy));
+            }
+        }
+        let value = self.expr(expr);
+        self.laundered.clear();
+        let value = value?;
+        if let Some(slot) = self.constant.get_mut(id.index()) {
+            *slot = is_constant;
+        }
+        let float_constant = if is_constant {
+            self.float_constant_of(&expr.kind)
+        } else {
+            None
+        };
+        if let Some(slot) = self.float_constants.get_mut(id.index()) {
+            *slot = float_constant;
+        }
         if let Some(name) = &expr.name {
             self.b.name(value, name);
         }
@@ -287,6 +347,58 @@ impl Lowerer<'_, '_> {
             *slot = Some(value);
         }
         Ok(())
+    }
+
+    /// The components of a constant float expression of this kind, from
+    /// its operands' (None for anything else).
+    fn float_constant_of(&self, kind: &ExprKind) -> Option<Vec<f32>> {
+        let of = |id: ir::ExprId| self.float_constants.get(id.index()).cloned().flatten();
+        match kind {
+            ExprKind::Literal(ir::Literal::Float(x)) => Some(vec![*x]),
+            ExprKind::Splat(scalar) => {
+                let x = *of(*scalar)?.first()?;
+                Some(vec![x; 4])
+            }
+            ExprKind::Compose(components) => components
+                .iter()
+                .map(|&c| of(c).and_then(|v| v.first().copied()))
+                .collect(),
+            ExprKind::Extract(vector, component) => {
+                Some(vec![*of(*vector)?.get(usize::from(*component))?])
+            }
+            ExprKind::Swizzle(vector, components) => {
+                let v = of(*vector)?;
+                components
+                    .iter()
+                    .map(|&c| v.get(usize::from(c)).copied())
+                    .collect()
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether lowering this builtin combines its first two operands, both
+    /// constants, into a non-finite constant subexpression: `mix` and
+    /// `smoothstep` compute `y - x`, `fma` computes `x * y`, on their own
+    /// (`mix(-3e38, 3e38, t)`). The other builtins only compare constant
+    /// operands, or are all-constant (handled by the caller).
+    fn folds_to_nonfinite(&self, kind: &ExprKind) -> bool {
+        let ExprKind::Builtin(builtin, args) = kind else {
+            return false;
+        };
+        let combine: fn(f32, f32) -> f32 = match builtin {
+            Builtin::Mix | Builtin::Smoothstep => |x, y| y - x,
+            Builtin::Fma => |x, y| x * y,
+            _ => return false,
+        };
+        let (Some(x), Some(y)) = (args.first(), args.get(1)) else {
+            return false;
+        };
+        let of = |id: &ir::ExprId| self.float_constants.get(id.index()).cloned().flatten();
+        match (of(x), of(y)) {
+            (Some(x), Some(y)) => x.iter().zip(&y).any(|(&a, &b)| !combine(a, b).is_finite()),
+            _ => false,
+        }
     }
 
     fn expr(&mut self, expr: &ir::Expr) -> Result<Expr, WgslError> {
