@@ -61,9 +61,6 @@ struct Stats {
     fd_checked: usize,
     fd_not_smooth: usize,
     rejected_limits: usize,
-    /// Programs whose WGSL naga's WGSL front end refuses to const-evaluate
-    /// (a known back-end bug: see `wgsl_const_eval_rejected`).
-    wgsl_const_eval_rejected: usize,
     /// Programs too large for the GPU part (see `GPU_MAX_EXPRS`).
     gpu_skipped_large: usize,
     /// GPU runs that timed out (see `GPU_TIMEOUT`).
@@ -403,7 +400,7 @@ static WORKER: Mutex<Option<Option<mpsc::Sender<GpuJob>>>> = Mutex::new(None);
 const MAX_GPU_STALLS: usize = 3;
 
 /// The probe values at each point from WGSL, or `None` when the GPU part is
-/// skipped (no adapter, stalled, or the known const-eval rejection).
+/// skipped (no adapter, or stalled); an error when the WGSL does not parse.
 fn on_gpu(
     module: &Module,
     params: &ParamValues,
@@ -412,7 +409,8 @@ fn on_gpu(
     source: &str,
 ) -> Result<Option<Vec<[f32; gpu::PROBE_VALUES]>>, TestCaseError> {
     let stalled_before = STALLED_SOURCE.lock().unwrap().as_deref() == Some(source);
-    if stalled_before || GPU_STALLED.load(Ordering::Relaxed) || !wgsl_parses(module, source) {
+    wgsl_parses(module, source)?;
+    if stalled_before || GPU_STALLED.load(Ordering::Relaxed) {
         return Ok(None);
     }
     let Some(worker) = WORKER
@@ -464,42 +462,22 @@ fn on_gpu(
     }
 }
 
-/// Whether the generated WGSL re-parses. The one failure tolerated (counted,
-/// and the first one printed) is naga's WGSL front end rejecting a constant
-/// expression it evaluates to NaN or out of a builtin's domain, such as
-/// `sqrt(vec2(-1.5f))`: the back end emits unfolded constant operations
-/// inline (known bug, see `tests/shaders/ok/wgsl_const_domain.bump`).
-fn wgsl_parses(module: &Module, source: &str) -> bool {
+/// The generated WGSL must re-parse as text too: naga's WGSL front end
+/// const-evaluates what its validator does not (it rejected inline
+/// `sqrt(vec2(-1.5f))` before main's fix; see
+/// `tests/shaders/ok/wgsl_const_domain.bump`).
+fn wgsl_parses(module: &Module, source: &str) -> Result<(), TestCaseError> {
     let text = wrinkle_compiler::back::wgsl::write(module, Target::Wgsl, &Options::default())
         .map(|b| String::from_utf8(b).unwrap())
-        .unwrap_or_else(|e| panic!("WGSL back end: {e}\n{source}"));
-    match naga::front::wgsl::parse_str(&text) {
-        Ok(_) => true,
-        Err(e) => {
-            let message = e.emit_to_string(&text);
-            let known = [
-                "out of valid range",
-                "NaN",
-                "infinite",
-                "Division by zero",
-                "overflow",
-            ];
-            assert!(
-                known.iter().any(|k| message.contains(k)),
-                "generated WGSL does not parse:\n{message}\n{source}"
-            );
-            let first = stats(|s| {
-                s.wgsl_const_eval_rejected += 1;
-                s.wgsl_const_eval_rejected == 1
-            });
-            if first {
-                eprintln!(
-                    "differential: WGSL const-eval rejection (GPU part skipped for such programs):\n{message}"
-                );
-            }
-            false
-        }
-    }
+        .map_err(|e| TestCaseError::fail(format!("WGSL back end: {e}\n{source}")))?;
+    naga::front::wgsl::parse_str(&text)
+        .map(|_| ())
+        .map_err(|e| {
+            TestCaseError::fail(format!(
+                "generated WGSL does not parse:\n{}\n{source}",
+                e.emit_to_string(&text)
+            ))
+        })
 }
 
 #[test]
