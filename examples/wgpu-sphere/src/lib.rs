@@ -6,8 +6,14 @@
 //! appends an ordinary vertex + fragment shader that calls them, draws a UV
 //! sphere into an offscreen texture and reads it back as an image. The
 //! uniform buffer holds the typed [`RipplesParams`] struct as is.
+//!
+//! [`Look::MatchPreview`] draws instead the picture `wrinkle preview`
+//! renders of the same shader (perspective camera, studio lights, sky
+//! reflections; see [`matching`]); the crate's tests compare the two.
 
 use wgpu::util::DeviceExt;
+
+pub mod matching;
 
 pub mod ripples {
     //! `shaders/ripples.bump`, compiled by wrinkle-build.
@@ -139,8 +145,28 @@ impl std::fmt::Display for RenderError {
 
 impl std::error::Error for RenderError {}
 
-/// Renders the sphere with `params` into a `size`×`size` image.
+/// Which picture [`render_look`] draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Look {
+    /// The plain demo: orthographic, one Lambert light, interpolated
+    /// attributes of the UV sphere mesh.
+    Demo,
+    /// The picture of `wrinkle preview` with [`matching::PREVIEW_ARGS`]
+    /// (see [`matching`]).
+    MatchPreview,
+}
+
+/// Renders the sphere with `params` into a `size`×`size` image ([`Look::Demo`]).
 pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, RenderError> {
+    render_look(params, size, Look::Demo)
+}
+
+/// Renders the sphere with `params` into a `size`×`size` image in `look`.
+pub fn render_look(
+    params: &RipplesParams,
+    size: u32,
+    look: Look,
+) -> Result<image::RgbaImage, RenderError> {
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
         backends: wgpu::Backends::VULKAN,
         ..wgpu::InstanceDescriptor::new_without_display_handle()
@@ -152,7 +178,15 @@ pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, Ren
             .map_err(|e| RenderError::Device(e.to_string()))?;
 
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let source = format!("{}\n{SPHERE_WGSL}", ripples::RIPPLES_WGSL);
+    let source = format!(
+        "{}\n{SPHERE_WGSL}\n{}",
+        ripples::RIPPLES_WGSL,
+        matching::MATCH_WGSL
+    );
+    let (vertex_entry, fragment_entry) = match look {
+        Look::Demo => ("vs_main", "fs_main"),
+        Look::MatchPreview => ("vs_match", "fs_match"),
+    };
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("sphere"),
         source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -167,7 +201,7 @@ pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, Ren
         layout: None,
         vertex: wgpu::VertexState {
             module: &module,
-            entry_point: Some("vs_main"),
+            entry_point: Some(vertex_entry),
             compilation_options: Default::default(),
             buffers: &[Some(wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -177,7 +211,7 @@ pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, Ren
         },
         fragment: Some(wgpu::FragmentState {
             module: &module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(fragment_entry),
             compilation_options: Default::default(),
             targets: &[Some(colour_format.into())],
         }),
@@ -205,6 +239,21 @@ pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, Ren
             binding: RipplesParams::BINDING,
             resource: uniform.as_entire_binding(),
         }],
+    });
+    let scene_bind_group = (look == Look::MatchPreview).then(|| {
+        let scene = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("scene"),
+            contents: bytemuck::bytes_of(&matching::scene(size, size)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene"),
+            layout: &pipeline.get_bind_group_layout(matching::SCENE_GROUP),
+            entries: &[wgpu::BindGroupEntry {
+                binding: matching::SCENE_BINDING,
+                resource: scene.as_entire_binding(),
+            }],
+        })
     });
     if let Some(error) = pollster::block_on(scope.pop()) {
         return Err(RenderError::Validation(error.to_string()));
@@ -284,6 +333,9 @@ pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, Ren
         });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(RipplesParams::GROUP, &bind_group, &[]);
+        if let Some(scene) = &scene_bind_group {
+            pass.set_bind_group(matching::SCENE_GROUP, scene, &[]);
+        }
         pass.set_vertex_buffer(0, vertex_buffer.slice(..));
         pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..indices.len() as u32, 0, 0..1);

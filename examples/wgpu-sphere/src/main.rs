@@ -1,8 +1,11 @@
-//! `wgpu-sphere [OUT.png] [--size N] [--freq F] [--amp A]`: renders the
-//! bump-mapped sphere headless and writes a PNG (default `wgpu-sphere.png`).
+//! `wgpu-sphere [OUT.png] [--size N] [--freq F] [--amp A] [--match-preview]`:
+//! renders the bump-mapped sphere headless and writes a PNG (default
+//! `wgpu-sphere.png`). `--match-preview` draws the picture of `wrinkle
+//! preview shaders/ripples.bump --size N` with the options in
+//! `wgpu_sphere::matching::PREVIEW_ARGS`.
 //! Exit status 2 when there is no Vulkan adapter, 1 on any other error.
 
-use wgpu_sphere::{RenderError, RipplesParams, render};
+use wgpu_sphere::{Look, RenderError, RipplesParams, render_look};
 
 fn main() {
     // Mesa's Vulkan loader warns without a runtime dir; give it a private one.
@@ -25,6 +28,7 @@ fn run() -> Result<(), (i32, String)> {
     let mut output = String::from("wgpu-sphere.png");
     let mut size = 512u32;
     let mut params = RipplesParams::default();
+    let mut look = Look::Demo;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = |name: &str| {
@@ -35,11 +39,12 @@ fn run() -> Result<(), (i32, String)> {
             "--size" => size = parse(&value("--size")?)?,
             "--freq" => params.freq = parse(&value("--freq")?)?,
             "--amp" => params.amp = parse(&value("--amp")?)?,
+            "--match-preview" => look = Look::MatchPreview,
             _ if arg.starts_with('-') => return Err((1, format!("unknown option {arg}"))),
             _ => output = arg,
         }
     }
-    let image = render(&params, size).map_err(|e| match e {
+    let image = render_look(&params, size, look).map_err(|e| match e {
         RenderError::NoAdapter(_) => (2, e.to_string()),
         _ => (1, e.to_string()),
     })?;
