@@ -55,11 +55,13 @@ fn cpu_preview(params: &[&str]) -> Vec<u8> {
     rendered.image.rgb
 }
 
-/// Mean absolute difference per channel (in 8-bit levels), and the
-/// fraction of pixels whose channels all differ by at most 8 levels.
-fn compare(gpu: &image::RgbaImage, cpu: &[u8]) -> ([f64; 3], f64) {
+/// Mean absolute difference per channel (in 8-bit levels), the fraction
+/// of pixels whose channels all differ by at most 8 levels, and the
+/// largest difference.
+fn compare(gpu: &image::RgbaImage, cpu: &[u8]) -> ([f64; 3], f64, u32) {
     let mut sum = [0u64; 3];
     let mut close = 0u64;
+    let mut largest = 0;
     for (g, c) in gpu.pixels().zip(cpu.chunks(3)) {
         let mut worst = 0;
         for k in 0..3 {
@@ -67,15 +69,16 @@ fn compare(gpu: &image::RgbaImage, cpu: &[u8]) -> ([f64; 3], f64) {
             sum[k] += u64::from(d);
             worst = worst.max(d);
         }
+        largest = largest.max(worst);
         if worst <= 8 {
             close += 1;
         }
     }
     let n = f64::from(SIZE * SIZE);
-    (sum.map(|s| s as f64 / n), close as f64 / n)
+    (sum.map(|s| s as f64 / n), close as f64 / n, largest)
 }
 
-fn within_tolerance((mean, close): ([f64; 3], f64)) -> bool {
+fn within_tolerance((mean, close, _): ([f64; 3], f64, u32)) -> bool {
     mean.iter().all(|&m| m <= 1.5) && close >= 0.99
 }
 
@@ -104,9 +107,10 @@ fn the_gpu_image_agrees_with_the_cpu_preview() {
 
     let same = compare(&gpu, &cpu_preview(&["freq=40", "amp=0.04"]));
     eprintln!(
-        "same shader and params: mean |Δ| per channel {:.3?} levels, {:.4}% of pixels within 8",
+        "same shader and params: mean |Δ| per channel {:.3?} levels, {:.4}% of pixels within 8, largest {}",
         same.0,
-        100.0 * same.1
+        100.0 * same.1,
+        same.2
     );
     assert!(
         within_tolerance(same),
@@ -124,9 +128,10 @@ fn the_gpu_image_agrees_with_the_cpu_preview() {
     // The tolerance tells shaders apart: 10% more ripples fails it.
     let other = compare(&gpu, &cpu_preview(&["freq=44", "amp=0.04"]));
     eprintln!(
-        "freq 44 on the CPU: mean |Δ| per channel {:.3?} levels, {:.4}% of pixels within 8",
+        "freq 44 on the CPU: mean |Δ| per channel {:.3?} levels, {:.4}% of pixels within 8, largest {}",
         other.0,
-        100.0 * other.1
+        100.0 * other.1,
+        other.2
     );
     assert!(
         !within_tolerance(other),
