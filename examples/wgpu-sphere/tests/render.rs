@@ -1,10 +1,13 @@
 //! The example renders on a real Vulkan adapter (lavapipe in CI): the
 //! background stays the clear colour, the unbumped sphere's centre has the
 //! Lambert shade the fragment shader computes by hand, and the ripples
-//! visibly change the shading. Without an adapter the tests print that
+//! visibly change the shading; `--match-preview` draws the library's
+//! [`Look::MatchPreview`] image. Without an adapter the tests print that
 //! they are skipped and pass, unless `CI=true`.
 
-use wgpu_sphere::{AMBIENT, BACKGROUND, LIGHT_DIRECTION, RenderError, RipplesParams, render};
+use wgpu_sphere::{
+    AMBIENT, BACKGROUND, LIGHT_DIRECTION, Look, RenderError, RipplesParams, render, render_look,
+};
 
 fn set_runtime_dir() {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
@@ -109,5 +112,36 @@ fn the_binary_writes_a_png() {
     let image = image::open(&out).expect("a PNG").to_rgba8();
     assert_eq!(image.dimensions(), (64, 64));
     assert_eq!(image.get_pixel(0, 0).0, BACKGROUND);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_binary_draws_the_preview_look_on_request() {
+    set_runtime_dir();
+    let dir = std::env::temp_dir().join(format!("wgpu-sphere-match-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("sphere.png");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wgpu-sphere"))
+        .arg(&out)
+        .args(["--size", "64", "--match-preview"])
+        .output()
+        .unwrap();
+    if run.status.code() == Some(2) {
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        return skip(
+            "the_binary_draws_the_preview_look_on_request",
+            &RenderError::NoAdapter(stderr.trim().to_string()),
+        );
+    }
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let written = image::open(&out).expect("a PNG").to_rgba8();
+    let expected = render_look(&RipplesParams::default(), 64, Look::MatchPreview).unwrap();
+    let demo = render(&RipplesParams::default(), 64).unwrap();
+    assert!(written == expected, "the PNG is not the MatchPreview image");
+    assert!(written != demo, "--match-preview drew the demo look");
     std::fs::remove_dir_all(&dir).unwrap();
 }
