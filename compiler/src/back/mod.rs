@@ -5,5 +5,4 @@
 // has checked and into fixed-arity operand lists.
 #[allow(clippy::indexing_slicing)]
 pub mod clif;
-#[allow(clippy::indexing_slicing)]
 pub mod wgsl;

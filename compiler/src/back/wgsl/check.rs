@@ -87,14 +87,22 @@ fn check_function(function: &Function) -> Result<(), WgslError> {
         if operands(expr).is_none() {
             return Err(error(function, format!("unexpected expression {expr:?}")));
         }
-        if expr.needs_pre_emit() {
-            checker.in_scope[handle.index()] = true;
+        if expr.needs_pre_emit()
+            && let Some(in_scope) = checker.in_scope.get_mut(handle.index())
+        {
+            *in_scope = true;
         }
     }
     checker.block(&function.body)?;
     for (handle, expr) in function.expressions.iter() {
         let outside_ranges = expr.needs_pre_emit() || matches!(expr, Expression::CallResult(_));
-        if !outside_ranges && !checker.emitted[handle.index()] {
+        if !outside_ranges
+            && !checker
+                .emitted
+                .get(handle.index())
+                .copied()
+                .unwrap_or(false)
+        {
             return Err(error(
                 function,
                 format!("{handle:?} ({expr:?}) is never emitted"),
@@ -139,7 +147,9 @@ impl<'f> Checker<'f> {
             self.statement(statement, &mut introduced)?;
         }
         for handle in introduced {
-            self.in_scope[handle.index()] = false;
+            if let Some(in_scope) = self.in_scope.get_mut(handle.index()) {
+                *in_scope = false;
+            }
         }
         Ok(())
     }
@@ -150,11 +160,16 @@ impl<'f> Checker<'f> {
         introduced: &mut Vec<Handle<Expression>>,
     ) -> Result<(), WgslError> {
         let index = handle.index();
-        if self.emitted.get(index).copied().unwrap_or(true) {
+        let (Some(emitted), Some(in_scope)) =
+            (self.emitted.get_mut(index), self.in_scope.get_mut(index))
+        else {
+            return Err(error(self.function, format!("{handle:?} emitted twice")));
+        };
+        if *emitted {
             return Err(error(self.function, format!("{handle:?} emitted twice")));
         }
-        self.emitted[index] = true;
-        self.in_scope[index] = true;
+        *emitted = true;
+        *in_scope = true;
         introduced.push(handle);
         Ok(())
     }

@@ -147,8 +147,9 @@ pub(super) fn build(
         _ => (float_ty, float_ty),
     };
     let names = ["x", "y"];
-    let arguments = names[..helper.arity()]
+    let arguments = names
         .iter()
+        .take(helper.arity())
         .map(|name| FunctionArgument {
             name: Some((*name).into()),
             ty: operand_ty,

@@ -542,7 +542,10 @@ impl Lowerer<'_, '_> {
                 args.len()
             )));
         }
-        let operand_ty = self.function.ty(args[0]);
+        let Some(&first) = args.first() else {
+            return Err(self.malformed(format!("{} has no operands", builtin.name())));
+        };
+        let operand_ty = self.function.ty(first);
         let width = operand_ty.width();
         let is_int = operand_ty == Type::Int;
         let operands = args
@@ -552,7 +555,9 @@ impl Lowerer<'_, '_> {
         if let Some(helper) = Helper::of_builtin(builtin) {
             return self.helper(helper, width, &operands);
         }
-        let x = operands[0];
+        let Some(&x) = operands.first() else {
+            return Err(self.malformed(format!("{} has no operands", builtin.name())));
+        };
         let y = operands.get(1).copied().unwrap_or(x);
         let z = operands.get(2).copied().unwrap_or(x);
         let b = &mut self.b;

@@ -475,11 +475,13 @@ fn describe_value(value: &ir::ConstValue) -> String {
     match value {
         ir::ConstValue::Bool(b) => b.to_string(),
         ir::ConstValue::Int(i) => i.to_string(),
-        ir::ConstValue::Float(c) if c.len() == 1 => c[0].to_string(),
-        ir::ConstValue::Float(c) => {
-            let parts: Vec<String> = c.iter().map(|x| x.to_string()).collect();
-            format!("({})", parts.join(", "))
-        }
+        ir::ConstValue::Float(c) => match c.as_slice() {
+            [x] => x.to_string(),
+            components => {
+                let parts: Vec<String> = components.iter().map(|x| x.to_string()).collect();
+                format!("({})", parts.join(", "))
+            }
+        },
     }
 }
 

@@ -48,8 +48,10 @@ struct Reduced {
 impl FnBuilder<'_> {
     /// `((c0*z + c1)*z + c2)…` by Horner's rule.
     fn horner(&mut self, z: Expr, coeffs: &[f32], width: usize) -> Expr {
-        let mut acc = self.f32s(coeffs[0], width);
-        for &c in &coeffs[1..] {
+        // An empty coefficient list is the zero polynomial.
+        let (&leading, rest) = coeffs.split_first().unwrap_or((&0.0, &[]));
+        let mut acc = self.f32s(leading, width);
+        for &c in rest {
             let scaled = self.mul(acc, z);
             let coeff = self.f32s(c, width);
             acc = self.add(scaled, coeff);
