@@ -229,7 +229,9 @@ impl<'a> Differentiator<'a> {
                         span: local.span,
                     });
                 }
-                tangent_locals[index] = Some(pair);
+                if let Some(slot) = tangent_locals.get_mut(index) {
+                    *slot = Some(pair);
+                }
             }
         }
         Differentiator {
@@ -388,8 +390,8 @@ impl<'a> Differentiator<'a> {
         match self.tangent_locals.get(local.index()).copied().flatten() {
             Some(pair) => {
                 let values = self.pair(tangent, ty);
-                for (dir, tangent_local) in pair.into_iter().enumerate() {
-                    let value = self.materialize(values[dir], ty);
+                for (tangent_local, value) in pair.into_iter().zip(values) {
+                    let value = self.materialize(value, ty);
                     self.current.push(Stmt::Store {
                         local: tangent_local,
                         value,
@@ -543,10 +545,13 @@ impl<'a> Differentiator<'a> {
                 let pairs: Vec<Pair> = (0..parts.len()).map(|i| self.pair(t(i), Float)).collect();
                 let mut base = [None, None];
                 for (dir, slot) in base.iter_mut().enumerate() {
-                    if pairs.iter().any(|p| p[dir].is_some()) {
+                    if pairs
+                        .iter()
+                        .any(|p| p.get(dir).is_some_and(Option::is_some))
+                    {
                         let components = pairs
                             .iter()
-                            .map(|p| self.materialize(p[dir], Float))
+                            .map(|p| self.materialize(p.get(dir).copied().flatten(), Float))
                             .collect();
                         *slot = Some(self.emit(ExprKind::Compose(components), ty));
                     }
@@ -571,7 +576,13 @@ impl<'a> Differentiator<'a> {
                         args.len()
                     )));
                 }
-                let arg_ty = self.ty(args[0]);
+                // The arity check above makes every `arg(i)` below succeed.
+                let arg = |i: usize| {
+                    args.get(i)
+                        .copied()
+                        .ok_or_else(|| malformed(format!("{} is missing operand {i}", b.name())))
+                };
+                let arg_ty = self.ty(arg(0)?);
                 match b {
                     Builtin::Sign
                     | Builtin::Floor
@@ -585,12 +596,12 @@ impl<'a> Differentiator<'a> {
                     Builtin::Fract => t(0),
                     Builtin::Abs => {
                         // sign(0) == 0 makes the kink's tangent 0.
-                        let s = self.builtin(Builtin::Sign, vec![args[0]], ty);
+                        let s = self.builtin(Builtin::Sign, vec![arg(0)?], ty);
                         self.t_scale(s, t(0))
                     }
                     Builtin::Min | Builtin::Max => {
                         let op = if *b == Builtin::Min { B::Lt } else { B::Gt };
-                        self.componentwise(ty, &[args[0], args[1]], &[t(0), t(1)], |s, x, d| {
+                        self.componentwise(ty, [arg(0)?, arg(1)?], [t(0), t(1)], |s, x, d| {
                             // min(a, b) = b < a ? b : a; max with `>`.
                             let takes_b = s.binary(op, x[1], x[0], Bool);
                             Ok(s.t_select(takes_b, d[1], d[0], Float))
@@ -598,8 +609,8 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Clamp => self.componentwise(
                         ty,
-                        &[args[0], args[1], args[2]],
-                        &[t(0), t(1), t(2)],
+                        [arg(0)?, arg(1)?, arg(2)?],
+                        [t(0), t(1), t(2)],
                         |s, x, d| {
                             let (x, lo, hi) = (x[0], x[1], x[2]);
                             if d[1].is_zero() && d[2].is_zero() {
@@ -621,19 +632,17 @@ impl<'a> Differentiator<'a> {
                             Ok(s.t_select(takes_hi, d[2], inner, Float))
                         },
                     )?,
-                    Builtin::Saturate => {
-                        self.componentwise(ty, &[args[0]], &[t(0)], |s, x, d| {
-                            let zero = s.constant(0.0, Float);
-                            let one = s.constant(1.0, Float);
-                            let above = s.binary(B::Lt, zero, x[0], Bool);
-                            let below = s.binary(B::Lt, x[0], one, Bool);
-                            let inside = s.binary(B::And, above, below, Bool);
-                            Ok(s.t_select(inside, d[0], ZERO, Float))
-                        })?
-                    }
+                    Builtin::Saturate => self.componentwise(ty, [arg(0)?], [t(0)], |s, x, d| {
+                        let zero = s.constant(0.0, Float);
+                        let one = s.constant(1.0, Float);
+                        let above = s.binary(B::Lt, zero, x[0], Bool);
+                        let below = s.binary(B::Lt, x[0], one, Bool);
+                        let inside = s.binary(B::And, above, below, Bool);
+                        Ok(s.t_select(inside, d[0], ZERO, Float))
+                    })?,
                     Builtin::Mix => {
                         // a + (b - a)·t: da + (db - da)·t + (b - a)·dt.
-                        let (a, bb, tt) = (args[0], args[1], args[2]);
+                        let (a, bb, tt) = (arg(0)?, arg(1)?, arg(2)?);
                         let d_ba = self.t_sub(t(1), t(0), ty);
                         let scaled = self.t_scale(tt, d_ba);
                         let first = self.t_add(t(0), scaled, ty);
@@ -647,8 +656,8 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Smoothstep => self.componentwise(
                         ty,
-                        &[args[0], args[1], args[2]],
-                        &[t(0), t(1), t(2)],
+                        [arg(0)?, arg(1)?, arg(2)?],
+                        [t(0), t(1), t(2)],
                         |s, x, d| {
                             // r = (x - e0)/(e1 - e0), y = r²(3 - 2r) inside (0, 1):
                             // dy = F·(dx - de0) - F·r·(de1 - de0), F = 6r(1 - r)/(e1 - e0).
@@ -687,13 +696,13 @@ impl<'a> Differentiator<'a> {
                         },
                     )?,
                     Builtin::Fma => {
-                        let left = self.t_scale(args[1], t(0));
-                        let right = self.t_scale(args[0], t(1));
+                        let left = self.t_scale(arg(1)?, t(0));
+                        let right = self.t_scale(arg(0)?, t(1));
                         let product = self.t_add(left, right, ty);
                         self.t_add(product, t(2), ty)
                     }
                     Builtin::Sqrt => {
-                        self.componentwise(ty, &[args[0], result], &[t(0)], |s, x, d| {
+                        self.componentwise(ty, [arg(0)?, result], [t(0)], |s, x, d| {
                             // 0.5 / sqrt(x), 0 at x <= 0 (infinite or undefined).
                             let half = s.constant(0.5, Float);
                             let slope = s.binary(B::Div, half, x[1], Float);
@@ -702,7 +711,7 @@ impl<'a> Differentiator<'a> {
                         })?
                     }
                     Builtin::InverseSqrt => {
-                        self.componentwise(ty, &[args[0], result], &[t(0)], |s, x, d| {
+                        self.componentwise(ty, [arg(0)?, result], [t(0)], |s, x, d| {
                             // -0.5 · x^(-1/2) / x, 0 at x <= 0.
                             let minus_half = s.constant(-0.5, Float);
                             let scaled = s.binary(B::Mul, minus_half, x[1], Float);
@@ -719,7 +728,7 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Log | Builtin::Log2 => {
                         let natural = *b == Builtin::Log;
-                        self.componentwise(ty, &[args[0]], &[t(0)], |s, x, d| {
+                        self.componentwise(ty, [arg(0)?], [t(0)], |s, x, d| {
                             // 1 / x (log) or 1 / (x·ln 2) (log2), 0 at x <= 0.
                             let one = s.constant(1.0, Float);
                             let denominator = if natural {
@@ -735,8 +744,8 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Pow => self.componentwise(
                         ty,
-                        &[args[0], args[1], result],
-                        &[t(0), t(1)],
+                        [arg(0)?, arg(1)?, result],
+                        [t(0), t(1)],
                         |s, x, d| {
                             let (base, exponent, power) = (x[0], x[1], x[2]);
                             let mut tangent = ZERO;
@@ -768,11 +777,11 @@ impl<'a> Differentiator<'a> {
                         },
                     )?,
                     Builtin::Sin => {
-                        let c = self.builtin(Builtin::Cos, vec![args[0]], ty);
+                        let c = self.builtin(Builtin::Cos, vec![arg(0)?], ty);
                         self.t_scale(c, t(0))
                     }
                     Builtin::Cos => {
-                        let s = self.builtin(Builtin::Sin, vec![args[0]], ty);
+                        let s = self.builtin(Builtin::Sin, vec![arg(0)?], ty);
                         let minus_s = self.unary(UnaryOp::Neg, s, ty);
                         self.t_scale(minus_s, t(0))
                     }
@@ -785,7 +794,7 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Asin | Builtin::Acos => {
                         let negate = *b == Builtin::Acos;
-                        self.componentwise(ty, &[args[0]], &[t(0)], |s, x, d| {
+                        self.componentwise(ty, [arg(0)?], [t(0)], |s, x, d| {
                             // ±1/sqrt(1 - x²), 0 at |x| >= 1; (1-x)(1+x) is
                             // the accurate form of 1 - x² near ±1.
                             let one = s.constant(1.0, Float);
@@ -804,13 +813,13 @@ impl<'a> Differentiator<'a> {
                     }
                     Builtin::Atan => {
                         let one = self.constant(1.0, ty);
-                        let square = self.binary(B::Mul, args[0], args[0], ty);
+                        let square = self.binary(B::Mul, arg(0)?, arg(0)?, ty);
                         let denominator = self.binary(B::Add, one, square, ty);
                         let factor = self.binary(B::Div, one, denominator, ty);
                         self.t_scale(factor, t(0))
                     }
                     Builtin::Atan2 => {
-                        self.componentwise(ty, &[args[0], args[1]], &[t(0), t(1)], |s, x, d| {
+                        self.componentwise(ty, [arg(0)?, arg(1)?], [t(0), t(1)], |s, x, d| {
                             // (x·dy - y·dx) / (x² + y²), 0 at the origin.
                             let (y, x) = (x[0], x[1]);
                             let xx = s.binary(B::Mul, x, x, Float);
@@ -835,11 +844,11 @@ impl<'a> Differentiator<'a> {
                         })?
                     }
                     Builtin::Sinh => {
-                        let c = self.builtin(Builtin::Cosh, vec![args[0]], ty);
+                        let c = self.builtin(Builtin::Cosh, vec![arg(0)?], ty);
                         self.t_scale(c, t(0))
                     }
                     Builtin::Cosh => {
-                        let s = self.builtin(Builtin::Sinh, vec![args[0]], ty);
+                        let s = self.builtin(Builtin::Sinh, vec![arg(0)?], ty);
                         self.t_scale(s, t(0))
                     }
                     Builtin::Tanh => {
@@ -859,16 +868,16 @@ impl<'a> Differentiator<'a> {
                         self.t_scale(factor, t(0))
                     }
                     Builtin::Dot => {
-                        let (a, bb) = (args[0], args[1]);
+                        let (a, bb) = (arg(0)?, arg(1)?);
                         let da = self.pair(t(0), arg_ty);
                         let db = self.pair(t(1), arg_ty);
                         let left = da.map(|d| d.map(|d| self.dot(d, bb)));
                         let right = db.map(|d| d.map(|d| self.dot(a, d)));
                         self.t_add(Tangent::explicit(left), Tangent::explicit(right), Float)
                     }
-                    Builtin::Length => self.length_tangent(args[0], result, t(0)),
+                    Builtin::Length => self.length_tangent(arg(0)?, result, t(0)),
                     Builtin::Distance => {
-                        let diff = self.binary(B::Sub, args[0], args[1], arg_ty);
+                        let diff = self.binary(B::Sub, arg(0)?, arg(1)?, arg_ty);
                         let d_diff = self.t_sub(t(0), t(1), arg_ty);
                         self.length_tangent(diff, result, d_diff)
                     }
@@ -878,7 +887,7 @@ impl<'a> Differentiator<'a> {
                             ZERO
                         } else {
                             // (dv - n·dot(n, dv)) / |v|, 0 at v == 0.
-                            let length = self.builtin(Builtin::Length, vec![args[0]], Float);
+                            let length = self.builtin(Builtin::Length, vec![arg(0)?], Float);
                             let one = self.constant(1.0, Float);
                             let inverse = self.binary(B::Div, one, length, Float);
                             let inverse = self.guard_positive(length, inverse);
@@ -896,7 +905,7 @@ impl<'a> Differentiator<'a> {
                         }
                     }
                     Builtin::Cross => {
-                        let (a, bb) = (args[0], args[1]);
+                        let (a, bb) = (arg(0)?, arg(1)?);
                         let da = self.pair(t(0), ty);
                         let db = self.pair(t(1), ty);
                         let left =
@@ -1125,9 +1134,13 @@ impl<'a> Differentiator<'a> {
             Some(e) => (e.kind.clone(), e.ty),
             None => return id,
         };
+        if let ExprKind::Compose(parts) = &kind
+            && let Some(&part) = parts.get(k)
+        {
+            return part;
+        }
         match kind {
             ExprKind::Splat(s) => s,
-            ExprKind::Compose(parts) if k < parts.len() => parts[k],
             _ if ty.is_vector() => self.emit(ExprKind::Extract(id, k as u8), Type::Float),
             _ => id,
         }
@@ -1161,27 +1174,28 @@ impl<'a> Differentiator<'a> {
     /// operations go straight to `rule`) and composes the results. Used where
     /// a rule needs a per-component `Select`. Vector `args` and tangents are
     /// split; scalar ones are passed unchanged.
-    fn componentwise<F>(
+    fn componentwise<F, const N: usize, const M: usize>(
         &mut self,
         ty: Type,
-        args: &[ExprId],
-        tans: &[Tangent],
+        args: [ExprId; N],
+        tans: [Tangent; M],
         mut rule: F,
     ) -> Result<Tangent, AutodiffError>
     where
-        F: FnMut(&mut Self, &[ExprId], &[Tangent]) -> Result<Tangent, AutodiffError>,
+        F: FnMut(&mut Self, [ExprId; N], [Tangent; M]) -> Result<Tangent, AutodiffError>,
     {
         if !ty.is_vector() {
             return rule(self, args, tans);
         }
         let mut parts: [Vec<Option<ExprId>>; 2] = [Vec::new(), Vec::new()];
         for k in 0..ty.width() {
-            let xs: Vec<ExprId> = args.iter().map(|&a| self.component(a, k)).collect();
-            let ts: Vec<Tangent> = tans.iter().map(|t| self.tangent_component(*t, k)).collect();
-            let r = rule(self, &xs, &ts)?;
+            let xs = args.map(|a| self.component(a, k));
+            let ts = tans.map(|t| self.tangent_component(t, k));
+            let r = rule(self, xs, ts)?;
             let [du, dv] = self.pair(r, Type::Float);
-            parts[0].push(du);
-            parts[1].push(dv);
+            let [du_parts, dv_parts] = &mut parts;
+            du_parts.push(du);
+            dv_parts.push(dv);
         }
         let mut base = [None, None];
         for (slot, components) in base.iter_mut().zip(parts) {
@@ -1237,8 +1251,8 @@ impl<'a> Differentiator<'a> {
         let pa = self.pair(a, ty);
         let pb = self.pair(b, ty);
         let mut base = [None, None];
-        for (dir, slot) in base.iter_mut().enumerate() {
-            *slot = match (pa[dir], pb[dir]) {
+        for ((slot, from_a), from_b) in base.iter_mut().zip(pa).zip(pb) {
+            *slot = match (from_a, from_b) {
                 (Some(x), Some(y)) => Some(self.binary(op, x, y, ty)),
                 (x, None) => x,
                 (None, Some(y)) if op == BinaryOp::Sub => Some(self.unary(UnaryOp::Neg, y, ty)),
@@ -1305,10 +1319,10 @@ impl<'a> Differentiator<'a> {
         let pa = self.pair(a, ty);
         let pb = self.pair(b, ty);
         let mut base = [None, None];
-        for (dir, slot) in base.iter_mut().enumerate() {
-            if pa[dir].is_some() || pb[dir].is_some() {
-                let accept = self.materialize(pa[dir], ty);
-                let reject = self.materialize(pb[dir], ty);
+        for ((slot, from_a), from_b) in base.iter_mut().zip(pa).zip(pb) {
+            if from_a.is_some() || from_b.is_some() {
+                let accept = self.materialize(from_a, ty);
+                let reject = self.materialize(from_b, ty);
                 *slot = Some(self.select(cond, accept, reject, ty));
             }
         }

@@ -7,10 +7,6 @@
 //! guards, duplicated constants) and relies on the optimiser to fold and share
 //! it, so the two passes are designed together.
 
-// Not yet converted to checked access (issue 7): the tangent rules index
-// builtin operands by the arity of the builtin's signature, which the IR
-// verifier checks before autodiff runs.
-#[allow(clippy::indexing_slicing)]
 pub mod autodiff;
 pub mod opt;
 
