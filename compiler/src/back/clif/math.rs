@@ -174,7 +174,7 @@ impl Emit<'_> {
         let x_in = x;
         let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
         let mut halves = [x; 2];
-        for (half, high) in [false, true].into_iter().enumerate() {
+        for (slot, high) in halves.iter_mut().zip([false, true]) {
             let xd = self.promote_half(x, high);
             let inv_pi = self.d(std::f64::consts::FRAC_1_PI);
             let mut y = self.b.ins().fmul(xd, inv_pi);
@@ -217,7 +217,7 @@ impl Emit<'_> {
                 sign = self.b.ins().bxor(sign, flip);
             }
             let sign = self.cast_lanes(F64X2, sign);
-            halves[half] = self.b.ins().bxor(s, sign);
+            *slot = self.b.ins().bxor(s, sign);
         }
         let r = self.demote_pair(halves[0], halves[1]);
         let inf = self.is_inf(x_in);
@@ -236,7 +236,7 @@ impl Emit<'_> {
         let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
         let mut sines = [x; 2];
         let mut cosines = [x; 2];
-        for (half, high) in [false, true].into_iter().enumerate() {
+        for ((sine, cosine), high) in sines.iter_mut().zip(cosines.iter_mut()).zip([false, true]) {
             let xd = self.promote_half(x, high);
             let two_over_pi = self.d(std::f64::consts::FRAC_2_PI);
             let y = self.b.ins().fmul(xd, two_over_pi);
@@ -284,8 +284,8 @@ impl Emit<'_> {
             let cos_sign = self.b.ins().band(cos_sign, sign);
             let sin_sign = self.cast_lanes(F64X2, sin_sign);
             let cos_sign = self.cast_lanes(F64X2, cos_sign);
-            sines[half] = self.b.ins().bxor(sin_r, sin_sign);
-            cosines[half] = self.b.ins().bxor(cos_r, cos_sign);
+            *sine = self.b.ins().bxor(sin_r, sin_sign);
+            *cosine = self.b.ins().bxor(cos_r, cos_sign);
         }
         let inf = self.is_inf(x_in);
         let sin = self.demote_pair(sines[0], sines[1]);
@@ -593,10 +593,10 @@ impl Emit<'_> {
     pub(super) fn log(&mut self, x: Value) -> Value {
         let (es, ms) = self.frexp_wide(x);
         let mut halves = [x; 2];
-        for h in 0..2 {
-            let ln_m = self.ln_wide(ms[h]);
+        for ((slot, e), m) in halves.iter_mut().zip(es).zip(ms) {
+            let ln_m = self.ln_wide(m);
             let ln2 = self.d(std::f64::consts::LN_2);
-            halves[h] = self.madd(es[h], ln2, ln_m);
+            *slot = self.madd(e, ln2, ln_m);
         }
         let r = self.demote_pair(halves[0], halves[1]);
         self.log_specials(x, r)
@@ -606,10 +606,10 @@ impl Emit<'_> {
     pub(super) fn log2(&mut self, x: Value) -> Value {
         let (es, ms) = self.frexp_wide(x);
         let mut halves = [x; 2];
-        for h in 0..2 {
-            let ln_m = self.ln_wide(ms[h]);
+        for ((slot, e), m) in halves.iter_mut().zip(es).zip(ms) {
+            let ln_m = self.ln_wide(m);
             let log2e = self.d(std::f64::consts::LOG2_E);
-            halves[h] = self.madd(ln_m, log2e, es[h]);
+            *slot = self.madd(ln_m, log2e, e);
         }
         let r = self.demote_pair(halves[0], halves[1]);
         self.log_specials(x, r)
@@ -654,11 +654,11 @@ impl Emit<'_> {
         let (es, ms) = self.frexp_wide(ax);
         let ys = [self.promote_half(y, false), self.promote_half(y, true)];
         let mut halves = [x; 2];
-        for h in 0..2 {
-            let ln_m = self.ln_wide(ms[h]);
+        for (((slot, e), m), y_half) in halves.iter_mut().zip(es).zip(ms).zip(ys) {
+            let ln_m = self.ln_wide(m);
             let log2e = self.d(std::f64::consts::LOG2_E);
-            let l2 = self.madd(ln_m, log2e, es[h]);
-            let t = self.b.ins().fmul(ys[h], l2);
+            let l2 = self.madd(ln_m, log2e, e);
+            let t = self.b.ins().fmul(y_half, l2);
             // Beyond ±300 the f32 result is inf or 0 anyway. NaN lanes are
             // patched below; make them harmless here.
             let hi = self.d(300.0);
@@ -670,7 +670,7 @@ impl Emit<'_> {
             let unordered = self.b.ins().fcmp(FloatCC::Unordered, t, t);
             let zero = self.d(0.0);
             let t = self.sel(unordered, zero, t);
-            halves[h] = self.exp2_wide(t);
+            *slot = self.exp2_wide(t);
         }
         let mag = self.demote_pair(halves[0], halves[1]);
 

@@ -73,6 +73,14 @@ fn err<T>(message: impl Into<String>) -> Result<T, ClifError> {
     Err(ClifError::new(message))
 }
 
+/// An error for a state this back end itself should never reach (valid or
+/// not, no input IR leads here), so the message asks for a bug report.
+fn internal<T>(what: &str) -> Result<T, ClifError> {
+    err(format!(
+        "internal error in the Cranelift back end: {what} (please report this bug)"
+    ))
+}
+
 /// The SIMD vector type holding one component of `ty`.
 fn lane_type(ty: Type) -> types::Type {
     if ty.is_floatlike() { F32X4 } else { I32X4 }
@@ -148,7 +156,9 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
 
         self.e.b.append_block_param(body, types::I64);
         self.e.b.switch_to_block(body);
-        let i = self.e.b.block_params(body)[0];
+        let Some(&i) = self.e.b.block_params(body).first() else {
+            return internal("the point-loop body block has no index parameter");
+        };
         // Locals start at zero in every iteration, so no value flows around
         // the point loop.
         for (local, vars) in function.locals.iter().zip(self.locals.clone()) {
@@ -212,7 +222,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         }
         let flags = MemFlagsData::trusted().with_readonly();
         for (index, param) in self.params.iter().enumerate() {
-            if !used[index] {
+            if !used.get(index).copied().unwrap_or(false) {
                 continue;
             }
             let base = offsets.get(index).copied().unwrap_or(0);
@@ -240,7 +250,10 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 };
                 comps.push(value);
             }
-            self.param_values[index] = Some(comps);
+            match self.param_values.get_mut(index) {
+                Some(slot) => *slot = Some(comps),
+                None => return internal("param values shorter than the param list"),
+            }
         }
         Ok(())
     }
@@ -469,7 +482,9 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             .icmp(IntCC::SignedGreaterThan, trip_scalar, zero);
         self.e.b.ins().brif(any, header, &[zero.into()], exit, &[]);
         self.e.b.switch_to_block(header);
-        let k = self.e.b.block_params(header)[0];
+        let Some(&k) = self.e.b.block_params(header).first() else {
+            return internal("the loop header block has no counter parameter");
+        };
         let k_lanes = self.e.b.ins().splat(I32X4, k);
         let body_mask = match trip_lanes {
             Some(trip) => Some(self.e.icmp(IntCC::SignedLessThan, k_lanes, trip)),
@@ -783,13 +798,28 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             return err(format!("{} operands differ in width", builtin.name()));
         }
         let is_int = arg_ty == Type::Int;
+        // The arity check above makes this succeed for every index a
+        // builtin below reads.
+        let operand = |k: usize| {
+            ops.get(k).ok_or_else(|| {
+                ClifError::new(format!(
+                    "internal error in the Cranelift back end: {} has no operand {k} \
+                     (please report this bug)",
+                    builtin.name()
+                ))
+            })
+        };
         // Componentwise application of a lane function over all operands.
-        let map = |t: &mut Self, f: &dyn Fn(&mut Emit<'a>, &[Value]) -> Value| -> Comps {
+        // A lane holds up to three operands; slots past the builtin's arity
+        // repeat operand 0 and are never read (the arity check above).
+        let map = |t: &mut Self, f: &dyn Fn(&mut Emit<'a>, &[Value; 3]) -> Value| -> Comps {
             (0..width)
-                .map(|c| {
-                    let lane: Vec<Value> = ops.iter().map(|o| o[c]).collect();
-                    f(&mut t.e, &lane)
+                .filter_map(|c| {
+                    let at = |k: usize| ops.get(k).and_then(|o| o.get(c)).copied();
+                    let x = at(0)?;
+                    Some([x, at(1).unwrap_or(x), at(2).unwrap_or(x)])
                 })
+                .map(|lane| f(&mut t.e, &lane))
                 .collect()
         };
         let out = match builtin {
@@ -885,18 +915,18 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             F::Tanh => map(self, &|e, x| e.tanh(x[0])),
             F::Radians => map(self, &|e, x| e.mul_k(x[0], RADIANS_PER_DEGREE)),
             F::Degrees => map(self, &|e, x| e.mul_k(x[0], DEGREES_PER_RADIAN)),
-            F::Dot => vec![dot(&mut self.e, &ops[0], &ops[1])],
-            F::Length => vec![length(&mut self.e, &ops[0])],
+            F::Dot => vec![dot(&mut self.e, operand(0)?, operand(1)?)],
+            F::Length => vec![length(&mut self.e, operand(0)?)],
             F::Distance => {
-                let d: Comps = ops[0]
+                let d: Comps = operand(0)?
                     .iter()
-                    .zip(&ops[1])
+                    .zip(operand(1)?)
                     .map(|(&a, &b)| self.e.sub(a, b))
                     .collect();
                 vec![length(&mut self.e, &d)]
             }
             F::Normalize => {
-                let v = &ops[0];
+                let v = operand(0)?;
                 if let [x] = v[..] {
                     vec![float_sign(&mut self.e, x)]
                 } else {
@@ -914,21 +944,26 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 }
             }
             F::Cross => {
-                let (a, b) = (&ops[0], &ops[1]);
-                if a.len() != 3 {
+                let (&[a0, a1, a2], &[b0, b1, b2]) =
+                    (operand(0)?.as_slice(), operand(1)?.as_slice())
+                else {
                     return err("cross takes vec3 operands");
-                }
+                };
                 let e = &mut self.e;
-                let mut term = |i: usize, j: usize| {
-                    let p = e.mul(a[i], b[j]);
-                    let q = e.mul(a[j], b[i]);
+                let mut term = |a_i: Value, b_j: Value, a_j: Value, b_i: Value| {
+                    let p = e.mul(a_i, b_j);
+                    let q = e.mul(a_j, b_i);
                     e.sub(p, q)
                 };
-                vec![term(1, 2), term(2, 0), term(0, 1)]
+                vec![
+                    term(a1, b2, a2, b1),
+                    term(a2, b0, a0, b2),
+                    term(a0, b1, a1, b0),
+                ]
             }
-            F::Hash => self.hash(&ops[0], 1),
-            F::Hash2 => self.hash(&ops[0], 2),
-            F::Hash3 => self.hash(&ops[0], 3),
+            F::Hash => self.hash(operand(0)?, 1),
+            F::Hash2 => self.hash(operand(0)?, 2),
+            F::Hash3 => self.hash(operand(0)?, 3),
         };
         Ok(out)
     }
