@@ -17,7 +17,9 @@
 //! 256 programs by default; `WRINKLE_DIFF_CASES=5000 cargo test --test
 //! differential` runs more, `PROPTEST_RNG_SEED=N` another seed. Without a
 //! Vulkan adapter the GPU part is skipped with a message (fails under
-//! `CI=true`). A failure shrinks to a minimal program and prints its source.
+//! `CI=true`). A failure shrinks to a minimal program, prints its source and
+//! saves it under `tests/shaders/regressions/` (review it, fix the bug, and
+//! commit the file): `saved_regressions_agree` reruns every file there.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -504,6 +506,12 @@ fn backends_agree_on_random_programs() {
         started.elapsed().as_secs_f64()
     );
     if let Err(e) = result {
+        if let proptest::test_runner::TestError::Fail(_, program) = &e {
+            match save_regression(&program.source()) {
+                Ok(path) => eprintln!("minimal failing program saved as {}", path.display()),
+                Err(err) => eprintln!("could not save the failing program: {err}"),
+            }
+        }
         panic!("{e}");
     }
     assert!(
@@ -516,6 +524,58 @@ fn backends_agree_on_random_programs() {
     );
 }
 
+/// Where shrunk failures are saved, and where `saved_regressions_agree`
+/// finds them.
+fn regressions_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/shaders/regressions")
+}
+
+/// Writes a minimal failing program as `diff-<hash>.bump` (the name is a
+/// hash of the source, so the same failure is saved once).
+fn save_regression(source: &str) -> std::io::Result<std::path::PathBuf> {
+    let dir = regressions_dir();
+    std::fs::create_dir_all(&dir)?;
+    let hash = source.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    let path = dir.join(format!("diff-{hash:016x}.bump"));
+    std::fs::write(
+        &path,
+        format!("// Saved by tests/differential.rs: a shrunk back-end disagreement.\n{source}"),
+    )?;
+    Ok(path)
+}
+
+/// Every program saved under `tests/shaders/regressions/` still agrees on
+/// every back end (the replay grid, default params).
+#[test]
+fn saved_regressions_agree() {
+    let Ok(entries) = std::fs::read_dir(regressions_dir()) else {
+        eprintln!("differential: no saved regressions");
+        return;
+    };
+    let mut files: Vec<_> = entries
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "bump"))
+        .collect();
+    files.sort();
+    let points = replay_points();
+    for path in &files {
+        let source = std::fs::read_to_string(path).unwrap();
+        if let Err(e) = check_source(&source, &points, &[]) {
+            panic!("{}: {e}", path.display());
+        }
+    }
+    eprintln!("differential: {} saved regressions agree", files.len());
+}
+
+/// The fixed points of `replay` and `saved_regressions_agree`.
+fn replay_points() -> Vec<(f32, f32)> {
+    (0..16)
+        .map(|k| (-1.8 + 0.23 * k as f32, 1.3 - 0.17 * k as f32))
+        .collect()
+}
+
 /// `WRINKLE_DIFF_REPLAY=FILE.bump cargo test --test differential replay`
 /// runs the same comparison on one file (a saved failure) at a fixed grid
 /// of points with its default params; without the variable it does nothing.
@@ -525,9 +585,7 @@ fn replay() {
         return;
     };
     let source = std::fs::read_to_string(&path).unwrap();
-    let points: Vec<(f32, f32)> = (0..16)
-        .map(|k| (-1.8 + 0.23 * k as f32, 1.3 - 0.17 * k as f32))
-        .collect();
+    let points = replay_points();
     let started = Instant::now();
     if let Err(e) = check_source(&source, &points, &[]) {
         panic!("{e}");
