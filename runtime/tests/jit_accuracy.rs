@@ -4,9 +4,12 @@
 //! spacing at |r|, at least 2^-149). Bounds asserted (both FMA and non-FMA
 //! code):
 //! - `exp exp2 log log2 sinh cosh tanh asin acos atan atan2 pow`: ≤ 4 ulp;
-//! - `sin cos` for |x| ≤ 64: ≤ 4 ulp or 2^-26 absolute; for |x| up to 1e6
-//!   (`sin(1000·x)` for |x| ≤ 1000): ≤ 4 ulp or 1.5e-7 absolute (reduction
-//!   error near the zeros);
+//! - `sin cos`, fast f32 kernels (`JitOptions::fast_math`, the renderer's):
+//!   ≤ 2 ulp with no absolute slack, on dense ranges up to |x| = 1e9
+//!   (`sin(1000·x)` for |x| ≤ 1e6) and right next to multiples of π/2
+//!   (measured 1.56); precise f64 kernels (the default): ≤ 0.5001 ulp, or
+//!   2^-26 absolute for |x| ≤ 64 and 1.5e-7 beyond (near the zeros);
+//! - `exp`, fast f32 kernel: ≤ 2 ulp (subnormal results included);
 //! - `tan`: ≤ 4 ulp or 1e-7·max(1, |tan|²) (the derivative amplifies the
 //!   reduction error near the poles).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -51,6 +54,7 @@ fn reference(b: Builtin, x: f64, y: f64) -> f64 {
     }
 }
 
+#[derive(Clone, Copy)]
 struct Case {
     builtin: Builtin,
     lo: f32,
@@ -73,7 +77,7 @@ fn case(builtin: Builtin, lo: f32, hi: f32, ulps: f64, abs: f64) -> Case {
     }
 }
 
-fn shader(b: Builtin, allow_fma: bool, paired: bool) -> JitShader {
+fn shader(b: Builtin, options: JitOptions, paired: bool) -> JitShader {
     let mut f = FnBuilder::entry("height", Type::Float);
     let u = f.u();
     let v = f.v();
@@ -93,23 +97,57 @@ fn shader(b: Builtin, allow_fma: bool, paired: bool) -> JitShader {
     }
     let r = f.call(b, &args);
     let m = module(f.finish(r), vec![]);
-    JitShader::compile_with(&m, JitOptions { allow_fma }).unwrap()
+    JitShader::compile_with(&m, options).unwrap()
 }
 
 /// Runs a case and returns the worst error in ulps (after forgiving the
 /// absolute tolerance) and the worst absolute error, panicking with the
-/// worst point if over the bound.
+/// worst point if over the bound. `sin`/`cos` (alone and paired) and `exp`
+/// run with the fast f32 kernels and the precise f64 ones (correctly
+/// rounded up to the kernels' own error).
 fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
-    let mut worst = run_one(c, allow_fma, false);
-    if matches!(c.builtin, Builtin::Sin | Builtin::Cos) {
-        let paired = run_one(c, allow_fma, true);
-        worst = (worst.0.max(paired.0), worst.1.max(paired.1));
+    let fast = JitOptions {
+        allow_fma,
+        fast_math: true,
+    };
+    let precise = JitOptions {
+        allow_fma,
+        fast_math: false,
+    };
+    // (fast case, precise case): the cases give sin/cos's fast bound and
+    // exp's precise one.
+    let (fast_case, precise_case) = match c.builtin {
+        Builtin::Sin | Builtin::Cos => (*c, precise_trig(c)),
+        Builtin::Exp => (Case { ulps: 2.0, ..*c }, *c),
+        _ => return run_one(c, precise, false),
+    };
+    let paired_too = matches!(c.builtin, Builtin::Sin | Builtin::Cos);
+    let mut worst = (0.0f64, 0.0f64);
+    for paired in [false, true] {
+        if paired && !paired_too {
+            continue;
+        }
+        for (case, options) in [(&fast_case, fast), (&precise_case, precise)] {
+            let w = run_one(case, options, paired);
+            worst = (worst.0.max(w.0), worst.1.max(w.1));
+        }
     }
     worst
 }
 
-fn run_one(c: &Case, allow_fma: bool, paired: bool) -> (f64, f64) {
-    let jit = shader(c.builtin, allow_fma, paired);
+/// The precise kernels' bound for a `sin`/`cos` case: 0.5 ulp plus the f64
+/// kernels' own error, with a tiny absolute slack near the zeros.
+fn precise_trig(c: &Case) -> Case {
+    let abs = if c.hi <= 64.0 { 2f64.powi(-26) } else { 1.5e-7 };
+    Case {
+        ulps: 0.5001,
+        abs,
+        ..*c
+    }
+}
+
+fn run_one(c: &Case, options: JitOptions, paired: bool) -> (f64, f64) {
+    let jit = shader(c.builtin, options, paired);
     const N: usize = 1 << 20;
     let mut u = Vec::with_capacity(N);
     let mut v = Vec::with_capacity(N);
@@ -171,9 +209,10 @@ fn run_one(c: &Case, allow_fma: bool, paired: bool) -> (f64, f64) {
     let i = worst.1;
     assert!(
         worst.0 <= c.ulps,
-        "{}{} on [{}, {}] (fma {}): {:.2} ulp at x={:e} y={:e}: jit {:e}, f64 {:e}",
+        "{}{}{} on [{}, {}] (fma {}): {:.2} ulp at x={:e} y={:e}: jit {:e}, f64 {:e}",
         c.builtin.name(),
         if paired { " (paired)" } else { "" },
+        if options.fast_math { " (fast)" } else { "" },
         c.lo,
         c.hi,
         jit.uses_fma(),
@@ -190,14 +229,20 @@ fn cases() -> Vec<Case> {
     use Builtin as F;
     // Correctly rounded up to the f64 kernels' own error (~1e-5 ulp).
     const CR: f64 = 0.5001;
+    // f32 minimax polynomials after an (almost) exact reduction.
+    const TRIG: f64 = 2.0;
     let mut cs = vec![
-        case(F::Sin, -64.0, 64.0, CR, 2f64.powi(-26)),
-        case(F::Cos, -64.0, 64.0, CR, 2f64.powi(-26)),
-        case(F::Sin, -1e4, 1e4, CR, 1.5e-7),
-        case(F::Cos, -1e4, 1e4, CR, 1.5e-7),
-        case(F::Sin, -1e6, 1e6, CR, 1.5e-7),
-        case(F::Cos, -1e6, 1e6, CR, 1.5e-7),
-        case(F::Sin, -1e-3, 1e-3, CR, 0.0),
+        case(F::Sin, -64.0, 64.0, TRIG, 0.0),
+        case(F::Cos, -64.0, 64.0, TRIG, 0.0),
+        case(F::Sin, -1e4, 1e4, TRIG, 0.0),
+        case(F::Cos, -1e4, 1e4, TRIG, 0.0),
+        case(F::Sin, -1e6, 1e6, TRIG, 0.0),
+        case(F::Cos, -1e6, 1e6, TRIG, 0.0),
+        case(F::Sin, -1e-3, 1e-3, TRIG, 0.0),
+        case(F::Sin, -1.4e5, 1.4e5, TRIG, 0.0),
+        case(F::Cos, -1.4e5, 1.4e5, TRIG, 0.0),
+        case(F::Sin, -1e9, 1e9, TRIG, 0.0),
+        case(F::Cos, -1e9, 1e9, TRIG, 0.0),
         case(F::Tan, -64.0, 64.0, 4.0, 1e-7),
         case(F::Tan, -1e-3, 1e-3, 4.0, 0.0),
         case(F::Asin, -1.0, 1.0, 4.0, 0.0),
@@ -274,7 +319,7 @@ fn agreement_with_the_interpreter() {
     ];
     let mut rng = jit_support::Rng::new(5);
     for (b, lo, hi) in cases {
-        let jit = shader(b, true, true);
+        let jit = shader(b, JitOptions::default(), true);
         let n = 20_000;
         let u: Vec<f32> = (0..n).map(|_| rng.range(lo, hi)).collect();
         let v: Vec<f32> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
@@ -312,5 +357,62 @@ fn agreement_with_the_interpreter() {
             b.name(),
             100.0 * same as f64 / n as f64
         );
+    }
+}
+
+/// `sin`/`cos` right next to multiples of π/2, where the result is tiny and
+/// any reduction error is large relative to it: the f32 values nearest
+/// `k·π/2` and their neighbours, for k on both sides of the f32/f64
+/// reduction switch, measured in ulps of the result with no absolute slack.
+#[test]
+fn sin_cos_next_to_multiples_of_half_pi() {
+    let mut xs = Vec::new();
+    let mut k = 1.0f64;
+    while k < 2e9 {
+        let nearest = (k * std::f64::consts::FRAC_PI_2) as f32;
+        for step in -3i32..=3 {
+            let x = f32::from_bits((nearest.to_bits() as i32 + step) as u32);
+            xs.push(x);
+            xs.push(-x);
+        }
+        k = (k * 1.0007).ceil();
+    }
+    for allow_fma in [true, false] {
+        for b in [Builtin::Sin, Builtin::Cos] {
+            for (paired, fast_math) in [(false, false), (false, true), (true, false), (true, true)]
+            {
+                let options = JitOptions {
+                    allow_fma,
+                    fast_math,
+                };
+                let jit = shader(b, options, paired);
+                let zeros = vec![0.0; xs.len()];
+                let mut out = vec![0.0; xs.len()];
+                jit.eval_height(&ParamValues { values: vec![] }, &xs, &zeros, &mut out)
+                    .unwrap();
+                let mut worst = (0.0f64, 0usize);
+                for (i, (&x, &got)) in xs.iter().zip(&out).enumerate() {
+                    let r = reference(b, x as f64, 0.0);
+                    let ulps = (got as f64 - r).abs() / ulp_f32(r);
+                    if ulps > worst.0 {
+                        worst = (ulps, i);
+                    }
+                }
+                let x = xs[worst.1];
+                eprintln!(
+                    "{} next to k·π/2 (fma={allow_fma}, paired={paired}, fast={fast_math}): max {:.2} ulp at x={x:e} ({} points)",
+                    b.name(),
+                    worst.0,
+                    xs.len()
+                );
+                assert!(
+                    worst.0 <= 2.0,
+                    "{}({x:e}) = {:e}, f64 {:e}",
+                    b.name(),
+                    out[worst.1],
+                    reference(b, x as f64, 0.0)
+                );
+            }
+        }
     }
 }

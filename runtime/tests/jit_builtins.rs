@@ -126,11 +126,19 @@ fn points(b: Builtin, n: usize, seed: u64) -> (Vec<f32>, Vec<f32>) {
 }
 
 fn compile(m: &Module) -> Vec<JitShader> {
-    // Both code paths: with FMA where the host has it, and without.
-    vec![
-        JitShader::compile(m).expect("compile"),
-        JitShader::compile_with(m, JitOptions { allow_fma: false }).expect("compile"),
-    ]
+    // Every code path: with FMA where the host has it and without, precise
+    // and fast sin/cos.
+    let mut shaders = Vec::new();
+    for allow_fma in [true, false] {
+        for fast_math in [false, true] {
+            let options = JitOptions {
+                allow_fma,
+                fast_math,
+            };
+            shaders.push(JitShader::compile_with(m, options).expect("compile"));
+        }
+    }
+    shaders
 }
 
 fn check_height(

@@ -25,7 +25,12 @@ fn no_params() -> ParamValues {
 /// Evaluates `height` of `m` at mixed random points and compares with `want`.
 fn check(m: &Module, params: &ParamValues, want: impl Fn(f32, f32) -> f32, what: &str) {
     for allow_fma in [true, false] {
-        let jit = JitShader::compile_with(m, JitOptions { allow_fma }).unwrap();
+        // Fast sin/cos with FMA, precise without: both kernels, both paths.
+        let options = JitOptions {
+            allow_fma,
+            fast_math: allow_fma,
+        };
+        let jit = JitShader::compile_with(m, options).unwrap();
         for n in COUNTS {
             let mut rng = Rng::new(n as u64 + 11);
             let u: Vec<f32> = (0..n).map(|_| rng.point()).collect();

@@ -8,6 +8,12 @@
 //! v moves by one ulp) a value may differ by up to that spread. Last-ulp
 //! differences between inline and libm transcendentals (glibc's `sinf` is
 //! itself not correctly rounded in ~1% of cases) cannot be avoided there.
+//!
+//! Both JIT flavours are checked: the default (precise `sin`/`cos`, at most
+//! 1% of a program's values ill-conditioned) and the renderer's
+//! [`JitOptions::FAST`] (f32 `sin`/`cos` within 1.6 ulp; the marble's
+//! triple domain warp has 1.6% of its values at such points, so the limit
+//! there is 3%). Outside those points both are within SPEC §9 tolerance.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod jit_support;
@@ -16,7 +22,7 @@ use std::path::{Path, PathBuf};
 
 use jit_support::{Rng, close, interp};
 use wrinkle_compiler::ir::{ConstValue, Function, Module, ParamValues};
-use wrinkle_runtime::jit::{Entry, JitShader};
+use wrinkle_runtime::jit::{Entry, JitOptions, JitShader};
 
 /// Programs covering the prelude (perlin, simplex, value noise, worley,
 /// fractals, patterns) and language features the examples may not use.
@@ -242,11 +248,12 @@ fn varied_params(module: &Module) -> ParamValues {
     ParamValues { values }
 }
 
-fn check_module(name: &str, module: &Module) -> Comparison {
-    let jit = JitShader::compile(module).unwrap_or_else(|e| panic!("{name}: {e}"));
+fn check_module(name: &str, module: &Module, options: JitOptions) -> Comparison {
+    let jit = JitShader::compile_with(module, options).unwrap_or_else(|e| panic!("{name}: {e}"));
     let t = jit.compile_time();
     eprintln!(
-        "{name}: {} + {} + {} IR exprs, compiled in {:.1} ms (height {:.1}, grad {:.1}, albedo {:.1})",
+        "{name}{}: {} + {} + {} IR exprs, compiled in {:.1} ms (height {:.1}, grad {:.1}, albedo {:.1})",
+        if options.fast_math { " (fast)" } else { "" },
         module.height.exprs.len(),
         module.height_grad.exprs.len(),
         module.albedo.as_ref().map_or(0, |a| a.exprs.len()),
@@ -283,8 +290,8 @@ fn check_module(name: &str, module: &Module) -> Comparison {
 
 /// Every value within SPEC §9 tolerance, except at points where the
 /// interpreter itself is that sensitive to a 1-2 ulp move of (u, v); those
-/// must stay rare (at most 1% of a program's values).
-fn report(name: &str, c: &Comparison) {
+/// must stay rare (at most `percent` of a program's values).
+fn report(name: &str, c: &Comparison, percent: usize) {
     let shown: Vec<&String> = c.bad.iter().take(20).collect();
     assert!(
         c.bad.is_empty(),
@@ -292,12 +299,25 @@ fn report(name: &str, c: &Comparison) {
         c.bad.len()
     );
     assert!(
-        c.ill_conditioned.len() * 100 <= c.values,
+        c.ill_conditioned.len() * 100 <= c.values * percent,
         "{name}: {} of {} values only agree to the function's conditioning",
         c.ill_conditioned.len(),
         c.values
     );
 }
+
+/// The JIT flavours checked, each with its limit on ill-conditioned values
+/// (percent).
+const FLAVOURS: [(JitOptions, usize); 2] = [
+    (
+        JitOptions {
+            allow_fma: true,
+            fast_math: false,
+        },
+        1,
+    ),
+    (JitOptions::FAST, 3),
+];
 
 #[test]
 fn shader_files_agree_with_the_interpreter() {
@@ -308,7 +328,13 @@ fn shader_files_agree_with_the_interpreter() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let compiled = wrinkle_compiler::compile(&source, &name)
             .unwrap_or_else(|e| panic!("{name} does not compile:\n{}", e.render()));
-        report(&name, &check_module(&name, &compiled.module));
+        for (options, percent) in FLAVOURS {
+            report(
+                &name,
+                &check_module(&name, &compiled.module, options),
+                percent,
+            );
+        }
     }
 }
 
@@ -317,6 +343,12 @@ fn prelude_programs_agree_with_the_interpreter() {
     for (name, source) in PROGRAMS {
         let compiled = wrinkle_compiler::compile(source, name)
             .unwrap_or_else(|e| panic!("{name} does not compile:\n{}", e.render()));
-        report(name, &check_module(name, &compiled.module));
+        for (options, percent) in FLAVOURS {
+            report(
+                name,
+                &check_module(name, &compiled.module, options),
+                percent,
+            );
+        }
     }
 }

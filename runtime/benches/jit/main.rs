@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use wrinkle_compiler::interp::{Interpreter, Value};
 use wrinkle_compiler::ir::{Module, ParamValues};
-use wrinkle_runtime::jit::JitShader;
+use wrinkle_runtime::jit::{JitOptions, JitShader};
 
 /// Points per batch.
 const N: usize = 4096;
@@ -80,9 +80,13 @@ fn main() {
     );
     println!();
     println!(
-        "| shader | kind | (a) JIT M/s | (b) interp M/s | (c) Rust M/s | (d) FD M/s | JIT/(c) | JIT/interp | JIT/FD |"
+        "(a) is the JIT as the renderer compiles it (fast f32 sin/cos); (a') the default, precise one (f64 sin/cos)."
     );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!();
+    println!(
+        "| shader | kind | (a) JIT M/s | (a') JIT precise M/s | (b) interp M/s | (c) Rust M/s | (d) FD M/s | JIT/(c) | JIT'/(c) | JIT/interp | JIT'/interp | JIT/FD |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut selected = Vec::new();
     for shader in &SHADERS {
         if !filters.is_empty() && !filters.iter().any(|f| shader.name.contains(f.as_str())) {
@@ -92,22 +96,27 @@ fn main() {
             .join("benches/shaders")
             .join(format!("{}.bump", shader.name));
         let module = load(&path);
-        let jit = JitShader::compile(&module).expect("JIT compile");
+        let jit = JitShader::compile_with(&module, JitOptions::FAST).expect("JIT compile");
+        let precise = JitShader::compile(&module).expect("JIT compile");
         let params = ParamValues::defaults(&module);
         check_native(shader, &jit, &params, &u, &v);
+        check_native(shader, &precise, &params, &u, &v);
         let rates = best_rates(&mut [
             &mut jit_run(&jit, &params, &u, &v),
+            &mut jit_run(&precise, &params, &u, &v),
             &mut interp_run(&module, &params, &u, &v),
             &mut native_run(shader.native, &u, &v),
             &mut fd_run(&jit, &params, &u, &v),
         ]);
-        let [a, b, c, d] = [rates[0], rates[1], rates[2], rates[3]];
+        let [a, a2, b, c, d] = [rates[0], rates[1], rates[2], rates[3], rates[4]];
         println!(
-            "| {} | {} | {a:.2} | {b:.4} | {c:.2} | {d:.2} | {:.2}× | {:.0}× | {:.1}× |",
+            "| {} | {} | {a:.2} | {a2:.2} | {b:.4} | {c:.2} | {d:.2} | {:.2}× | {:.2}× | {:.0}× | {:.0}× | {:.1}× |",
             shader.name,
             shader.what,
             a / c,
+            a2 / c,
             a / b,
+            a2 / b,
             a / d
         );
         selected.push((shader.name, path, module, jit, params));
@@ -115,11 +124,11 @@ fn main() {
 
     println!();
     println!(
-        "Compile time, best of 3 (front end: parse, sema, inlining, autodiff, opt, prelude included; JIT: Cranelift, all entry points):"
+        "Compile time, best of 3 (front end: parse, sema, inlining, autodiff, opt, prelude included; JIT: Cranelift, all entry points, fast sin/cos as the renderer compiles them; JIT': the precise default):"
     );
     println!();
-    println!("| file | front end ms | JIT ms | height / height_grad / albedo ms |");
-    println!("|---|---:|---:|---|");
+    println!("| file | front end ms | JIT ms | height / height_grad / albedo ms | JIT' ms |");
+    println!("|---|---:|---:|---|---:|");
     let mut files: Vec<PathBuf> = selected.iter().map(|s| s.1.clone()).collect();
     let mut examples: Vec<PathBuf> = std::fs::read_dir(root.join("../examples"))
         .expect("examples/")
@@ -130,12 +139,13 @@ fn main() {
     files.extend(examples);
     let mut worst = (0.0f64, String::new());
     for path in &files {
-        let (front, jit, parts) = compile_times(path);
+        let (front, jit, parts) = compile_times(path, JitOptions::FAST);
+        let (_, precise, _) = compile_times(path, JitOptions::default());
         let name = display_name(root, path);
         if jit > worst.0 {
             worst = (jit, name.clone());
         }
-        println!("| {name} | {front:.2} | {jit:.2} | {parts} |");
+        println!("| {name} | {front:.2} | {jit:.2} | {parts} | {precise:.2} |");
     }
     println!();
     println!("slowest JIT compile: {} ({:.2} ms)", worst.1, worst.0);
@@ -324,7 +334,7 @@ fn check_native(shader: &Shader, jit: &JitShader, params: &ParamValues, u: &[f32
 }
 
 /// (front end ms, JIT ms, per-entry breakdown), each the best of 3.
-fn compile_times(path: &Path) -> (f64, f64, String) {
+fn compile_times(path: &Path, options: JitOptions) -> (f64, f64, String) {
     let source = std::fs::read_to_string(path).expect("read shader");
     let mut front = f64::MAX;
     let mut jit_best = f64::MAX;
@@ -337,7 +347,7 @@ fn compile_times(path: &Path) -> (f64, f64, String) {
         };
         front = front.min(ms(start.elapsed()));
         let start = Instant::now();
-        let jit = JitShader::compile(&module).expect("JIT compile");
+        let jit = JitShader::compile_with(&module, options).expect("JIT compile");
         let elapsed = ms(start.elapsed());
         if elapsed < jit_best {
             jit_best = elapsed;

@@ -95,11 +95,28 @@ pub struct JitOptions {
     /// Use fused multiply-add when the host has it (FMA + AVX). Off gives the
     /// baseline code every x86-64 host with SSE4.1 runs.
     pub allow_fma: bool,
+    /// `sin`, `cos` and `exp` by f32 polynomials (≤ 1.6 ulp) instead of f64
+    /// kernels rounded once (≤ 0.5 ulp, nearly always bit-identical to the
+    /// interpreter): about 5× faster on trigonometry and noise. Off by
+    /// default, so `wrinkle eval` and library users get the interpreter's
+    /// values; the renderer turns it on ([`JitOptions::FAST`]).
+    pub fast_math: bool,
+}
+
+impl JitOptions {
+    /// What the renderer uses: FMA where the host has it, fast `sin`/`cos`/`exp`.
+    pub const FAST: JitOptions = JitOptions {
+        allow_fma: true,
+        fast_math: true,
+    };
 }
 
 impl Default for JitOptions {
     fn default() -> Self {
-        JitOptions { allow_fma: true }
+        JitOptions {
+            allow_fma: true,
+            fast_math: false,
+        }
     }
 }
 
@@ -217,6 +234,7 @@ impl JitShader {
         let isa = host_isa()?;
         let features = Features {
             fma: options.allow_fma && isa.has_native_fma(),
+            fast_math: options.fast_math,
         };
         let frontend = isa.frontend_config();
         let signature = clif::kernel_signature(isa.default_call_conv());

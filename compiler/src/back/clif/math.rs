@@ -1,23 +1,26 @@
 //! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
 //!
-//! The functions that dominate procedural shaders (`sin cos exp exp2 log
-//! log2 pow`) are computed in `f64x2` halves and rounded once to f32, so they
-//! are correctly rounded in all but a vanishing fraction of cases, as glibc's
-//! versions of these are. That matters more than it seems: every noise
-//! gradient is `(cos a, sin a)`, and domain-warped noise or sums with
-//! cancellation amplify a single last-ulp difference from the interpreter's
-//! libm beyond the SPEC §9 tolerance. The rest (`tan asin acos atan atan2
-//! sinh cosh tanh`) are the classic Cephes single-precision kernels
-//! (Moshier; coefficients are Cephes' published values in their shortest f32
-//! form): Cody–Waite range reduction and a short minimax polynomial. Lanes
-//! are combined by masks instead of branches. Special values (±0, ±inf,
-//! NaN, out-of-domain) follow C / Rust `f32` semantics, checked lane by lane
-//! with compare + select.
+//! `sin` and `cos` (the functions every noise gradient `(cos a, sin a)` and
+//! every derivative of a wave calls) always come as a pair sharing one range
+//! reduction: with FMA an f32 Cody–Waite reduction for |x| ≤ 131072, a cold
+//! branch to an exact f64 reduction otherwise (and always without FMA), then
+//! Cephes' f32 minimax polynomials; ≤ 1.6 ulp measured, everywhere. `exp
+//! exp2 log log2 pow` are computed in `f64x2` halves and rounded once to
+//! f32, so they are correctly rounded in all but a vanishing fraction of
+//! cases, as glibc's versions are (sums with cancellation and exponentials
+//! of large arguments amplify a last-ulp difference from the interpreter's
+//! libm). The rest (`tan asin acos atan atan2 sinh cosh tanh`) are the
+//! classic Cephes single-precision kernels (Moshier; coefficients are
+//! Cephes' published values in their shortest f32 form): Cody–Waite range
+//! reduction and a short minimax polynomial. Lanes are combined by masks
+//! instead of branches. Special values (±0, ±inf, NaN, out-of-domain)
+//! follow C / Rust `f32` semantics, checked lane by lane with compare +
+//! select.
 //!
-//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): the
-//! f64-based functions ≤ 0.5 ulp; the Cephes ones ≤ 2.5 ulp (`atan2` ≤ 3.1).
-//! `sin`/`cos` reduce exactly for |x| < 2^32, `tan` for |x| < ~1.6e6
-//! (multiples of π/2 split into 4-bit f32 pieces so `k·piece` is exact).
+//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): `sin
+//! cos` ≤ 1.6 ulp; the f64-based functions ≤ 0.5 ulp; the Cephes ones ≤ 2.5
+//! ulp (`atan2` ≤ 3.1). `tan` reduces exactly for |x| < ~1.6e6 (multiples
+//! of π/2 split into 4-bit f32 pieces so `k·piece` is exact).
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{InstBuilder, Value, types};
@@ -68,6 +71,21 @@ const PIO2_PIECES_WIDE: [u64; 3] = [
     0x3eb5_4442_0000_0000,
     0x3d6a_308d_3131_98a3,
 ];
+
+/// `sin` and `cos` reduce by these f32 pieces of π/2 (π/2 - sum ≈ 1e-23)
+/// with fused multiply-adds up to [`TRIG_FAST_LIMIT`].
+/// All three are positive (A is π/2 rounded down, B truncated), so for
+/// x = ±0 every fused step adds a -0 and the sign of zero survives.
+const PIO2_FMA: [u32; 3] = [0x3fc9_0fda, 0x33a2_2168, 0x27c2_34c5];
+
+/// Above this |x| (and for every group without FMA) `sin`/`cos` reduce in
+/// f64; below, `k < 2^17` keeps the f32 reduction's error under 1e-17.
+const TRIG_FAST_LIMIT: f32 = 131_072.0;
+
+/// (sin(r)/r - 1)/z and (cos(r) - 1 + z/2)/z², z = r², on |r| ≤ π/4: Cephes'
+/// `sinf`/`cosf` minimax coefficients (Moshier), highest degree first.
+const SIN_COEFFS: [f32; 3] = [-1.9515296e-4, 8.332161e-3, -1.6666655e-1];
+const COS_COEFFS: [f32; 3] = [2.4433157e-5, -1.3887316e-3, 4.1666646e-2];
 
 /// (sin(r)/r - 1)/z, z = r², as Taylor coefficients (highest degree first):
 /// on |r| ≤ π/4 the first omitted term is below 1e-15 relative.
@@ -157,7 +175,144 @@ impl Emit<'_> {
         r
     }
 
-    /// `sin(x)` (or `cos(x)`), computed in `f64x2` halves and rounded once
+    /// `x = k·π/2 + r` for `sin`/`cos`: returns `r` (|r| ≤ π/4 plus
+    /// rounding, as f32) and `k` as `i32x4` (only `k mod 4` is used).
+    ///
+    /// With FMA, lanes up to [`TRIG_FAST_LIMIT`] take three fused steps on
+    /// the f32 pieces of π/2 ([`PIO2_FMA`]): the first is exact and each
+    /// later one rounds once, so `r` is within about an ulp of the true
+    /// reduced argument even next to a multiple of π/2. A group with a
+    /// larger (or non-finite) lane branches to the f64 reduction, which is
+    /// exact for |x| < 2^32; without FMA every group takes it, because the
+    /// f32 products `k·piece` would round.
+    fn reduce_for_sin_cos(&mut self, x: Value) -> (Value, Value) {
+        if !self.features.fma {
+            return self.reduce_pio2_wide(x);
+        }
+        let ax = self.fabs(x);
+        let small = self.fcmp_k(FloatCC::LessThanOrEqual, ax, TRIG_FAST_LIMIT);
+        let all_small = self.b.ins().vall_true(small);
+        let fast = self.b.create_block();
+        let wide = self.b.create_block();
+        let merge = self.b.create_block();
+        let r = self.b.append_block_param(merge, F32X4);
+        let k = self.b.append_block_param(merge, I32X4);
+        self.b.ins().brif(all_small, fast, &[], wide, &[]);
+        self.b.seal_block(fast);
+        self.b.seal_block(wide);
+        self.b.set_cold_block(wide);
+
+        self.b.switch_to_block(fast);
+        let y = self.mul_k(x, FRAC_2_PI);
+        let (kf, k_fast) = self.round_magic(y);
+        let mut r_fast = x;
+        for bits in PIO2_FMA {
+            let minus_piece = self.fbits(bits ^ super::emit::SIGN_BIT);
+            r_fast = self.b.ins().fma(kf, minus_piece, r_fast);
+        }
+        self.b.ins().jump(merge, &[r_fast.into(), k_fast.into()]);
+
+        self.b.switch_to_block(wide);
+        let (r_wide, k_wide) = self.reduce_pio2_wide(x);
+        self.b.ins().jump(merge, &[r_wide.into(), k_wide.into()]);
+
+        self.b.seal_block(merge);
+        self.b.switch_to_block(merge);
+        (r, k)
+    }
+
+    /// One `f64x2` half (lanes 0,1 or 2,3) of `x = n·π/2 + r`, exact for
+    /// |x| < 2^32: returns `(r, t)` where the low bits of `t`'s lanes are `n`
+    /// (`t = n + 1.5·2^52`).
+    fn reduce_pio2_half(&mut self, x: Value, high: bool) -> (Value, Value) {
+        let xd = self.promote_half(x, high);
+        let two_over_pi = self.d(std::f64::consts::FRAC_2_PI);
+        let y = self.b.ins().fmul(xd, two_over_pi);
+        // 1.5·2^52 rounds to an integer n whose low bits are the mantissa's
+        // low bits.
+        let magic = self.d(6_755_399_441_055_744.0);
+        let t = self.b.ins().fadd(y, magic);
+        let n = self.b.ins().fsub(t, magic);
+        let mut r = xd;
+        for bits in PIO2_PIECES_WIDE {
+            let piece = self.d(f64::from_bits(bits));
+            let p = self.b.ins().fmul(n, piece);
+            r = self.b.ins().fsub(r, p);
+        }
+        (r, t)
+    }
+
+    /// The f64 reduction behind [`Self::reduce_for_sin_cos`]: `x = n·π/2 + r`
+    /// computed exactly in `f64x2` halves for |x| < 2^32 (π/2 in 20-bit
+    /// pieces, so `n·piece` is exact) and `r` rounded once to f32. Larger
+    /// arguments are clamped so `r` stays small; ±inf gives `r = NaN`.
+    fn reduce_pio2_wide(&mut self, x: Value) -> (Value, Value) {
+        let x_in = x;
+        let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
+        let mut rs = [x; 2];
+        let mut ts = [x; 2];
+        for ((r_slot, t_slot), high) in rs.iter_mut().zip(ts.iter_mut()).zip([false, true]) {
+            let (r, t) = self.reduce_pio2_half(x, high);
+            *r_slot = r;
+            *t_slot = t;
+        }
+        let r = self.demote_pair(rs[0], rs[1]);
+        let inf = self.is_inf(x_in);
+        let r = self.sel_k(inf, f32::NAN, r);
+        // The low 32 bits of each i64 lane of t hold n mod 2^32.
+        let lo = self.cast_lanes(types::I8X16, ts[0]);
+        let hi = self.cast_lanes(types::I8X16, ts[1]);
+        let mut mask = [0u8; 16];
+        for (i, m) in mask.iter_mut().enumerate() {
+            let lane = i / 4;
+            *m = (lane * 8 + i % 4) as u8;
+        }
+        let imm = super::emit::shuffle_mask(&mut self.b, mask);
+        let low_words = self.b.ins().shuffle(lo, hi, imm);
+        let k = self.cast_lanes(I32X4, low_words);
+        (r, k)
+    }
+
+    /// `(sin(x), cos(x))` sharing one range reduction: the form every
+    /// builtin call and every derivative of one takes (noise gradients are
+    /// `(cos a, sin a)`). Both minimax polynomials (Cephes `sinf`/`cosf`)
+    /// run in f32 on |r| ≤ π/4; the quadrant `k mod 4` then swaps and signs
+    /// them. Measured error ≤ 2 ulp (`runtime/tests/jit_accuracy.rs`).
+    fn sin_cos_pair_fast(&mut self, x: Value) -> (Value, Value) {
+        let (r, k) = self.reduce_for_sin_cos(x);
+        let z = self.mul(r, r);
+        let ps = self.poly(z, &SIN_COEFFS);
+        let rz = self.mul(r, z);
+        let s = self.madd(rz, ps, r);
+        // r + r·z·P returns +0 for r = -0; sin keeps r's sign.
+        let s = self.keep_zero_sign(s, r);
+        let pc = self.poly(z, &COS_COEFFS);
+        let zz = self.mul(z, z);
+        let half_z = self.mul_k(z, 0.5);
+        let one = self.f(1.0);
+        let w = self.sub(one, half_z);
+        let c = self.madd(zz, pc, w);
+        // Quadrant k mod 4: odd swaps sin and cos; sin is negated in
+        // quadrants 2, 3 and cos in 1, 2.
+        let one_i = self.i(1);
+        let low = self.and(k, one_i);
+        let odd = self.icmp(IntCC::Equal, low, one_i);
+        let sin_r = self.sel(odd, c, s);
+        let cos_r = self.sel(odd, s, c);
+        let sign = self.u(super::emit::SIGN_BIT);
+        let sin_sign = self.ishl(k, 30);
+        let sin_sign = self.and(sin_sign, sign);
+        let k1 = self.b.ins().iadd(k, one_i);
+        let cos_sign = self.ishl(k1, 30);
+        let cos_sign = self.and(cos_sign, sign);
+        let sin_sign = self.as_f(sin_sign);
+        let cos_sign = self.as_f(cos_sign);
+        let sin = self.b.ins().bxor(sin_r, sin_sign);
+        let cos = self.b.ins().bxor(cos_r, cos_sign);
+        (sin, cos)
+    }
+
+    /// Precise `sin(x)` (or `cos(x)`), computed in `f64x2` halves and rounded once
     /// to f32, so results are correctly rounded in all but a vanishing
     /// fraction of cases. Noise gradients are `(cos a, sin a)`, and
     /// domain-warped noise amplifies any ulp difference from the
@@ -167,7 +322,7 @@ impl Emit<'_> {
     /// sin: `x = m·π + r`, `sin(x) = (-1)^m sin(r)`; cos: `x = (2m+1)·π/2 + r`,
     /// `cos(x) = (-1)^(m+1) sin(r)`; |r| ≤ π/2. The reduction is exact for
     /// |x| < 2^32 (π/2 in 20-bit pieces).
-    fn sin_cos_wide(&mut self, x: Value, cos: bool) -> Value {
+    fn sin_or_cos_precise(&mut self, x: Value, cos: bool) -> Value {
         // Beyond 2^32 the reduction is no longer exact; clamping keeps the
         // reduced argument small so results stay in [-1, 1] (NaN stays NaN,
         // infinities are patched to NaN at the end).
@@ -227,30 +382,17 @@ impl Emit<'_> {
     /// `(sin(x), cos(x))` sharing one range reduction, for arguments whose
     /// sine and cosine are both used (noise gradients `(cos a, sin a)`, and
     /// every derivative of a sine or cosine). Same precision as
-    /// [`Self::sin_cos_wide`]: `x = n·π/2 + r` exactly for |x| < 2^32 (n fits
+    /// [`Self::sin_or_cos_precise`]: `x = n·π/2 + r` exactly for |x| < 2^32 (n fits
     /// 33 bits, so `n·piece` stays exact), |r| ≤ π/4, Taylor polynomials of
     /// sin and cos in f64 (truncation below 1e-15 relative), then the
     /// quadrant `n mod 4` picks and signs them.
-    pub(super) fn sin_cos_pair(&mut self, x: Value) -> (Value, Value) {
+    fn sin_cos_pair_precise(&mut self, x: Value) -> (Value, Value) {
         let x_in = x;
         let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
         let mut sines = [x; 2];
         let mut cosines = [x; 2];
         for ((sine, cosine), high) in sines.iter_mut().zip(cosines.iter_mut()).zip([false, true]) {
-            let xd = self.promote_half(x, high);
-            let two_over_pi = self.d(std::f64::consts::FRAC_2_PI);
-            let y = self.b.ins().fmul(xd, two_over_pi);
-            // 1.5·2^52 rounds to an integer n whose low bits are the
-            // mantissa's low bits.
-            let magic = self.d(6_755_399_441_055_744.0);
-            let t = self.b.ins().fadd(y, magic);
-            let n = self.b.ins().fsub(t, magic);
-            let mut r = xd;
-            for bits in PIO2_PIECES_WIDE {
-                let piece = self.d(f64::from_bits(bits));
-                let p = self.b.ins().fmul(n, piece);
-                r = self.b.ins().fsub(r, p);
-            }
+            let (r, t) = self.reduce_pio2_half(x, high);
             let z = self.b.ins().fmul(r, r);
             let mut ps = self.d(SIN_TAYLOR[0]);
             for &c in &SIN_TAYLOR[1..] {
@@ -295,12 +437,30 @@ impl Emit<'_> {
         (sin, cos)
     }
 
+    /// `(sin(x), cos(x))`: the fast f32 kernels or the precise f64 ones,
+    /// as [`super::Features::fast_math`] says.
+    pub(super) fn sin_cos_pair(&mut self, x: Value) -> (Value, Value) {
+        if self.features.fast_math {
+            self.sin_cos_pair_fast(x)
+        } else {
+            self.sin_cos_pair_precise(x)
+        }
+    }
+
     pub(super) fn sin(&mut self, x: Value) -> Value {
-        self.sin_cos_wide(x, false)
+        if self.features.fast_math {
+            self.sin_cos_pair_fast(x).0
+        } else {
+            self.sin_or_cos_precise(x, false)
+        }
     }
 
     pub(super) fn cos(&mut self, x: Value) -> Value {
-        self.sin_cos_wide(x, true)
+        if self.features.fast_math {
+            self.sin_cos_pair_fast(x).1
+        } else {
+            self.sin_or_cos_precise(x, true)
+        }
     }
 
     pub(super) fn tan(&mut self, x: Value) -> Value {
@@ -455,7 +615,8 @@ impl Emit<'_> {
     }
 
     /// e^x in f32 arithmetic (≤ 1 ulp): the building block of sinh, cosh
-    /// and tanh, whose own rounding dominates anyway.
+    /// and tanh, whose own rounding dominates anyway, and `exp` itself under
+    /// [`super::Features::fast_math`]. NaN stays NaN, ±inf gives inf and 0.
     fn exp_fast(&mut self, x: Value) -> Value {
         // Beyond these e^x is inf or 0 in f32; clamping keeps k in range.
         let x = self.clamp_keep_nan(x, -104.0, 89.0);
@@ -505,6 +666,9 @@ impl Emit<'_> {
     /// e^x, correctly rounded in all but a vanishing fraction of cases (like
     /// glibc's expf): 2^(x·log2 e) with the product in f64.
     pub(super) fn exp(&mut self, x: Value) -> Value {
+        if self.features.fast_math {
+            return self.exp_fast(x);
+        }
         let xc = self.clamp_keep_nan(x, -110.0, 100.0);
         let r = self.wide_map(xc, |e, xd| {
             let log2e = e.d(std::f64::consts::LOG2_E);

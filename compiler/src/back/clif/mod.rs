@@ -64,11 +64,20 @@ pub struct Features {
     /// sound when the target has native vector FMA (x86: FMA and AVX);
     /// otherwise Cranelift would fall back to a per-lane libcall.
     pub fma: bool,
+    /// Compute `sin`, `cos` and `exp` with f32 polynomials (≤ 1.6 ulp, about
+    /// 5× faster) instead of f64 kernels rounded once (≤ 0.5 ulp,
+    /// bit-identical to glibc's in ~99.9% of cases). Chaotic shaders
+    /// (stacked domain warps) amplify the difference, so the precise kernels
+    /// are the default and the renderer opts in to the fast ones.
+    pub fast_math: bool,
 }
 
 impl Features {
-    /// The conservative baseline: no FMA.
-    pub const BASELINE: Features = Features { fma: false };
+    /// The conservative baseline: no FMA, precise trigonometry.
+    pub const BASELINE: Features = Features {
+        fma: false,
+        fast_math: false,
+    };
 }
 
 /// The kernel signature for `call_conv` (use the host's `extern "C"`

@@ -61,10 +61,18 @@ fn float_param(name: &str) -> Param {
 }
 
 /// `height = b(u, v, u*v)` for every builtin (geometry and hashes on vec3),
-/// with and without FMA.
+/// with and without FMA and fast trigonometry.
 #[test]
 fn every_builtin_lowers_to_valid_clif() {
-    for features in [Features::BASELINE, Features { fma: true }] {
+    let all_on = Features {
+        fma: true,
+        fast_math: true,
+    };
+    let fast_math_only = Features {
+        fast_math: true,
+        ..Features::BASELINE
+    };
+    for features in [Features::BASELINE, all_on, fast_math_only] {
         for &b in Builtin::ALL {
             let mut f = FnBuilder::entry("height", Type::Float);
             let u = f.arg(0);
