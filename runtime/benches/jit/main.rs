@@ -151,7 +151,7 @@ fn main() {
     println!("slowest JIT compile: {} ({:.2} ms)", worst.1, worst.0);
 
     println!();
-    println!("Grid helper (eval_grad_grid, 256×256) on rayon pools of 1 and 2 threads:");
+    println!("Grid helper (eval_grad_grid, 1024×1024) on rayon pools of 1 and 2 threads:");
     println!();
     println!("| shader | 1 thread M/s | 2 threads M/s | scaling | CPU cores held, 1 / 2 threads |");
     println!("|---|---:|---:|---:|---|");
@@ -369,7 +369,7 @@ fn ms(d: Duration) -> f64 {
 
 /// M points/s of `eval_grad_grid` on pools of 1 and 2 threads.
 fn grid_rates(jit: &JitShader, params: &ParamValues) -> (f64, f64) {
-    const SIDE: usize = 256;
+    const SIDE: usize = 1024;
     let pools: Vec<rayon::ThreadPool> = [1, 2]
         .iter()
         .map(|&threads| {
@@ -409,7 +409,7 @@ fn cpu_seconds() -> Option<f64> {
 /// seconds per wall second over one second of grids (on an idle machine,
 /// `threads`). Below that, other processes held the cores.
 fn grid_cpu_use(jit: &JitShader, params: &ParamValues, threads: usize) -> Option<f64> {
-    const SIDE: usize = 256;
+    const SIDE: usize = 1024;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -522,8 +522,12 @@ impl JitShader {
                 row.push(chunk);
             }
         }
+        // Rows are grouped so each task has a few thousand points: a row of
+        // a fast kernel takes about as long as handing it to a worker.
+        let rows_per_task = 4096usize.div_ceil(width).max(1);
         rows.into_par_iter()
             .enumerate()
+            .with_min_len(rows_per_task)
             .try_for_each(|(j, mut row)| {
                 let v = (1.0 - (j as f64 + 0.5) / height as f64) as f32;
                 let v_row = vec![v; width];
