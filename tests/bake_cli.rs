@@ -4,16 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn wrinkle(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wrinkle"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
+#[path = "support/cli.rs"]
+mod cli_support;
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+use cli_support::stderr;
+
+fn wrinkle(args: &[&str]) -> Output {
+    cli_support::wrinkle(args, None)
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -1,34 +1,11 @@
 //! End-to-end tests of the `wrinkle` binary: output formats, exit codes,
 //! standard input, and the param checks of `--param`.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
 
-fn wrinkle(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wrinkle"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    if let Some(text) = stdin {
-        // The binary may exit before reading (a bad argument): ignore a broken pipe.
-        let _ = child.stdin.take().unwrap().write_all(text.as_bytes());
-    } else {
-        drop(child.stdin.take());
-    }
-    child.wait_with_output().unwrap()
-}
+#[path = "support/cli.rs"]
+mod cli_support;
 
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use cli_support::{stderr, stdout, wrinkle};
 
 const PRODUCT: &str = "fn height(u: float, v: float) -> float { return u * v; }\n";
 
