@@ -1,7 +1,6 @@
 //! End-to-end tests of the `wrinkle` binary: output formats, exit codes,
 //! standard input, and the param checks of `--param`.
 
-
 #[path = "support/cli.rs"]
 mod cli_support;
 
@@ -66,6 +65,29 @@ fn eval_of_the_ripples_example_matches_f64() {
         let tol = if i < 3 { 1e-6 } else { 1e-5 };
         assert!((g - e).abs() <= tol * e.abs(), "{g} vs {e}");
     }
+}
+
+/// `--param off=1` on a `vec2` splats, as `vec2(1.0)` would (documented in
+/// docs/language.md): both components of the param become 1.
+#[test]
+fn one_number_splats_to_a_vector_param() {
+    let src = "param off: vec3 = vec3(0.0);\nfn height(u: float, v: float) -> float { return off.x + 10.0 * off.y + 100.0 * off.z; }\n";
+    let height = |param: &str| -> f32 {
+        let o = wrinkle(
+            &["eval", "-", "--at", "0.5,0.5", "--param", param],
+            Some(src),
+        );
+        assert!(o.status.success(), "{param}: {}", stderr(&o));
+        stdout(&o)
+            .split_whitespace()
+            .nth(2)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(height("off=2"), 222.0);
+    assert_eq!(height("off=2,2,2"), 222.0);
+    assert_eq!(height("off=1,2,3"), 321.0);
 }
 
 #[test]

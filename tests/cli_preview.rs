@@ -3,7 +3,6 @@
 //! displacement and OBJ meshes end to end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-
 #[path = "support/cli.rs"]
 mod cli_support;
 
