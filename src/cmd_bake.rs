@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wrinkle_compiler::ir::ParamValues;
-use wrinkle_runtime::jit::{JitOptions, JitShader};
+use wrinkle_runtime::jit::{Entry, JitOptions, JitShader};
 use wrinkle_runtime::render::bake::{self, BakeOptions, BakedMaps, Convention};
 
 /// The normal-map convention on the command line.
@@ -294,8 +294,13 @@ pub fn run(args: &BakeArgs) -> Result<(), String> {
         progress.bar.set_position(u64::from(height));
         maps
     } else {
-        let shader =
-            JitShader::compile_with(module, JitOptions::FAST).map_err(|e| failed(e.into()))?;
+        let entries: &[Entry] = if opts.albedo {
+            &[Entry::HeightGrad, Entry::Albedo]
+        } else {
+            &[Entry::HeightGrad]
+        };
+        let shader = JitShader::compile_entries(module, JitOptions::FAST, entries)
+            .map_err(|e| failed(e.into()))?;
         bake::bake_cpu_with_progress(&shader, &params, &opts, &|rows| progress.rows_done(rows))
             .map_err(failed)?
     };

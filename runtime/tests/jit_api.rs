@@ -6,7 +6,7 @@ mod jit_support;
 
 use jit_support::{FnBuilder, module, param};
 use wrinkle_compiler::ir::{Builtin, ConstValue, ExprId, Module, ParamValues, Type};
-use wrinkle_runtime::jit::{Entry, JitError, JitShader};
+use wrinkle_runtime::jit::{Entry, JitError, JitOptions, JitShader};
 
 /// height = sin(u * k) + v; height_grad = (height, k*cos(u*k), 1); albedo = (u, v, k).
 fn sample_module() -> Module {
@@ -150,6 +150,40 @@ fn length_and_param_errors_are_typed() {
         .unwrap_err();
     assert_eq!(e, JitError::MissingEntry("albedo"));
     assert!(jit.compile_time().albedo.is_none());
+}
+
+/// `compile_entries` compiles only what it is asked for: the others are a
+/// `MissingEntry`, and what is compiled evaluates as with `compile`.
+#[test]
+fn only_the_requested_entries_are_compiled() {
+    let m = sample_module();
+    let full = JitShader::compile(&m).unwrap();
+    let jit = JitShader::compile_entries(&m, JitOptions::FAST, &[Entry::HeightGrad]).unwrap();
+    assert!(jit.has_entry(Entry::HeightGrad));
+    assert!(!jit.has_entry(Entry::Height));
+    assert!(!jit.has_entry(Entry::Albedo));
+    let u: Vec<f32> = (0..9).map(|i| i as f32 * 0.1).collect();
+    let mut out = vec![0.0f32; 9];
+    let e = jit.eval_height(&k(3.0), &u, &u, &mut out).unwrap_err();
+    assert_eq!(e, JitError::MissingEntry("height"));
+    let (mut r, mut g, mut b) = (vec![0.0f32; 9], vec![0.0f32; 9], vec![0.0f32; 9]);
+    let e = jit
+        .eval_albedo(&k(3.0), &u, &u, &mut r, &mut g, &mut b)
+        .unwrap_err();
+    assert_eq!(e, JitError::MissingEntry("albedo"));
+    let (mut f, mut du, mut dv) = (vec![0.0f32; 9], vec![0.0f32; 9], vec![0.0f32; 9]);
+    jit.eval_grad(&k(3.0), &u, &u, &mut f, &mut du, &mut dv)
+        .unwrap();
+    let (mut f2, mut du2, mut dv2) = (vec![0.0f32; 9], vec![0.0f32; 9], vec![0.0f32; 9]);
+    full.eval_grad(&k(3.0), &u, &u, &mut f2, &mut du2, &mut dv2)
+        .unwrap();
+    for i in 0..9 {
+        // Fast sin/cos against the precise default: a few ulps at most.
+        assert!((f[i] - f2[i]).abs() <= 1e-6 * f2[i].abs().max(1.0));
+        assert!((du[i] - du2[i]).abs() <= 1e-6 * du2[i].abs().max(1.0));
+        assert_eq!(dv[i], dv2[i]);
+    }
+    assert!(jit.compile_time().height.is_zero());
 }
 
 #[test]

@@ -225,7 +225,21 @@ impl JitShader {
         Self::compile_with(module, JitOptions::default())
     }
 
+    /// Compiles every entry point of `module` with `options`.
     pub fn compile_with(module: &ir::Module, options: JitOptions) -> Result<JitShader, JitError> {
+        Self::compile_entries(module, options, &Entry::ALL)
+    }
+
+    /// Compiles only the entry points in `wanted` (those the module
+    /// defines): the renderer never calls `height`, and a bake without an
+    /// albedo map needs only `height_grad`, so each saves a third or more of
+    /// the compile time. Calling an entry left out is a
+    /// [`JitError::MissingEntry`], as for an `albedo` the shader lacks.
+    pub fn compile_entries(
+        module: &ir::Module,
+        options: JitOptions,
+        wanted: &[Entry],
+    ) -> Result<JitShader, JitError> {
         let started = Instant::now();
         valid::validate_module(module).map_err(|e| JitError::Lowering {
             function: "(module)".into(),
@@ -249,7 +263,9 @@ impl JitShader {
             (Entry::Albedo, module.albedo.as_ref()),
         ];
         for (entry, function) in functions {
-            let Some(function) = function else { continue };
+            let Some(function) = function.filter(|_| wanted.contains(&entry)) else {
+                continue;
+            };
             let t0 = Instant::now();
             let codegen = |e: &dyn fmt::Display| JitError::Codegen {
                 function: function.name.clone(),

@@ -30,7 +30,7 @@ use super::shade::{
 use super::shapes::{Shape, ShapeKind};
 use super::surface::Surface;
 use super::text::Canvas;
-use crate::jit::{JitError, JitOptions, JitShader};
+use crate::jit::{Entry, JitError, JitOptions, JitShader};
 
 /// What `--mode` shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -363,7 +363,12 @@ pub fn preview_module(
     // Before compiling: a bad mesh path is reported at once.
     let subject = Subject::from_options(opts)?;
     let t0 = Instant::now();
-    let jit = JitShader::compile_with(module, JitOptions::FAST)?;
+    // Every mode shades from height_grad (displacement included) and albedo.
+    let jit = JitShader::compile_entries(
+        module,
+        JitOptions::FAST,
+        &[Entry::HeightGrad, Entry::Albedo],
+    )?;
     let jit_time = t0.elapsed();
     let t1 = Instant::now();
     let shader = ShaderRef {
