@@ -11,8 +11,14 @@
 //!   1e-4 of it (a 1-ulp difference in a transcendental moves `floor`,
 //!   `step`, a hash cell or a comparison across its edge; chaotic programs
 //!   like `sin(1000 * x)` amplify an ulp the same way);
-//! - on the GPU only, a point whose reference value is not finite or huge:
-//!   WGSL lets implementations assume there are no infinities or NaNs.
+//! - on the GPU only, a point whose reference value is not finite or huge,
+//!   or where the interpreter passes through a NaN or an infinity on the
+//!   way (`u != pow(u, u)` for u < 0): WGSL lets implementations assume
+//!   there are no infinities or NaNs;
+//! - for the renderer's fast-math JIT (`JitOptions::FAST`, f32 `sin`/`cos`/
+//!   `exp` within 1.6 ulp) only, a value off by at most twice what the
+//!   interpreter's own output moves when u or v moves by 1–2 ulps (the
+//!   program's conditioning, as in `runtime/tests/jit_shaders.rs`).
 //!
 //! 256 programs by default; `WRINKLE_DIFF_CASES=5000 cargo test --test
 //! differential` runs more, `PROPTEST_RNG_SEED=N` another seed. Without a
@@ -39,7 +45,7 @@ use proptest::test_runner::{Config, RngSeed, TestRunner};
 use wrinkle_compiler::back::wgsl::{Options, Target};
 use wrinkle_compiler::interp::{Interpreter, Value};
 use wrinkle_compiler::ir::{Module, ParamValues};
-use wrinkle_runtime::jit::JitShader;
+use wrinkle_runtime::jit::{JitOptions, JitShader};
 
 /// SPEC §9: 1e-5 relative or 1e-6 absolute; NaN matches NaN, infinities exactly.
 fn close(got: f32, want: f32) -> bool {
@@ -52,6 +58,14 @@ fn close(got: f32, want: f32) -> bool {
     (got - want).abs() <= (1e-5 * want.abs()).max(1e-6)
 }
 
+/// `x` moved by `steps` ulps (away from zero for positive steps).
+fn nudge(x: f32, steps: i32) -> f32 {
+    if x == 0.0 {
+        return f32::from_bits(steps.unsigned_abs()) * steps.signum() as f32;
+    }
+    f32::from_bits((x.to_bits() as i64 + steps as i64 * x.signum() as i64) as u32)
+}
+
 /// Counters printed at the end (so a run shows what it really compared).
 #[derive(Default, Debug)]
 struct Stats {
@@ -60,6 +74,8 @@ struct Stats {
     gpu_points: usize,
     gpu_skipped_nonfinite: usize,
     excused_jumps: usize,
+    /// Fast-JIT values excused by the program's conditioning.
+    fast_ill_conditioned: usize,
     fd_checked: usize,
     fd_not_smooth: usize,
     rejected_limits: usize,
@@ -89,6 +105,8 @@ fn stats<R>(f: impl FnOnce(&mut Stats) -> R) -> R {
 
 /// The interpreter over one module and param set.
 struct Reference<'a> {
+    module: &'a Module,
+    params: ParamValues,
     height: Interpreter<'a>,
     grad: Interpreter<'a>,
     albedo: Option<Interpreter<'a>>,
@@ -97,6 +115,8 @@ struct Reference<'a> {
 impl<'a> Reference<'a> {
     fn new(module: &'a Module, params: &ParamValues) -> Self {
         Reference {
+            module,
+            params: params.clone(),
             height: Interpreter::new(&module.height, params).unwrap(),
             grad: Interpreter::new(&module.height_grad, params).unwrap(),
             albedo: module
@@ -142,9 +162,39 @@ impl<'a> Reference<'a> {
             })
     }
 
+    /// Whether some entry point passes through a NaN or an infinity at
+    /// (u, v) (fresh interpreters, so nothing is left from other points):
+    /// WGSL may assume that never happens, `u != pow(u, u)` for u < 0
+    /// included.
+    fn non_finite_inside(&self, u: f32, v: f32) -> bool {
+        let m = self.module;
+        [Some(&m.height_grad), m.albedo.as_ref()]
+            .into_iter()
+            .flatten()
+            .any(|f| {
+                let mut fresh = Interpreter::new(f, &self.params).unwrap();
+                let _ = fresh.eval(&[Value::Float(u), Value::Float(v)]);
+                fresh.saw_non_finite()
+            })
+    }
+
+    /// How far output `k` moves when u or v moves by 1 or 2 ulps: the
+    /// program's own sensitivity to a last-bit change at (u, v).
+    fn spread(&mut self, u: f32, v: f32, k: usize) -> f32 {
+        let centre = self.outputs(u, v)[k];
+        let mut spread = 0.0f32;
+        for steps in [-2, -1, 1, 2] {
+            for (du, dv) in [(nudge(u, steps), v), (u, nudge(v, steps))] {
+                spread = spread.max((self.outputs(du, dv)[k] - centre).abs());
+            }
+        }
+        spread
+    }
+
     /// Autodiff vs central differences of `height` in f32 (Richardson over
     /// h = 4e-3, 2e-3, 1e-3): checked only where two extrapolations agree
-    /// (the function is smooth at this scale); 2e-2 relative.
+    /// and the central difference over 2e-4 agrees with them (the function
+    /// is smooth at this scale); 2e-2 relative.
     fn check_fd(&mut self, u: f32, v: f32, grad: [f32; 3]) -> Result<bool, String> {
         let mut checked = false;
         for (axis, want) in [(0, grad[1]), (1, grad[2])] {
@@ -157,10 +207,23 @@ impl<'a> Reference<'a> {
             };
             let mut central = |h: f32| (at(h) - at(-h)) / (2.0 * f64::from(h));
             let (c4, c2, c1) = (central(4e-3), central(2e-3), central(1e-3));
+            // The slope at a far finer step: a sawtooth whose teeth are
+            // narrower than the steps above (`(u * u) % 0.008`) fools the
+            // Richardson agreement, not this.
+            let fine = central(2e-4);
             let (r1, r2) = ((4.0 * c2 - c4) / 3.0, (4.0 * c1 - c2) / 3.0);
             let scale = 1.0 + r2.abs() + f64::from(grad[0].abs());
             if !(r1.is_finite() && r2.is_finite()) || (r1 - r2).abs() > 1e-3 * scale || scale > 1e3
             {
+                continue;
+            }
+            if (fine - r2).abs() > 1e-2 * scale {
+                continue;
+            }
+            // Flat in f32 at every step while the real function is not: a
+            // term absorbed by rounding (`2147483647.0 + v`), which autodiff
+            // differentiates and finite differences cannot see.
+            if [c4, c2, c1, fine] == [0.0; 4] {
                 continue;
             }
             checked = true;
@@ -223,6 +286,8 @@ fn check_source(
     let module = &compiled.module;
     let jit = timed(1, || JitShader::compile(module))
         .map_err(|e| TestCaseError::fail(format!("JIT compile: {e}\n{source}")))?;
+    let fast = timed(1, || JitShader::compile_with(module, JitOptions::FAST))
+        .map_err(|e| TestCaseError::fail(format!("fast JIT compile: {e}\n{source}")))?;
     let mut param_sets = vec![ParamValues::defaults(module)];
     for set in assignments {
         let mut values = ParamValues::defaults(module);
@@ -257,6 +322,38 @@ fn check_source(
         if module.albedo.is_some() {
             jit.eval_albedo(params, &us, &vs, &mut r, &mut g, &mut b)
                 .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
+        }
+        let (mut ff, mut fdu, mut fdv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        fast.eval_grad(params, &us, &vs, &mut ff, &mut fdu, &mut fdv)
+            .map_err(|e| TestCaseError::fail(format!("fast JIT eval: {e}\n{source}")))?;
+        let (mut fr, mut fg, mut fb) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        if module.albedo.is_some() {
+            fast.eval_albedo(params, &us, &vs, &mut fr, &mut fg, &mut fb)
+                .map_err(|e| TestCaseError::fail(format!("fast JIT eval: {e}\n{source}")))?;
+        }
+        for i in 0..n {
+            let got = [ff[i], fdu[i], fdv[i], fr[i], fg[i], fb[i]];
+            for k in 0..6 {
+                if close(got[k], want[i][k]) {
+                    continue;
+                }
+                if reference.jumps(us[i], vs[i], k) {
+                    stats(|s| s.excused_jumps += 1);
+                    continue;
+                }
+                let spread = reference.spread(us[i], vs[i], k);
+                if got[k].is_finite() && (got[k] - want[i][k]).abs() <= 2.0 * spread {
+                    stats(|s| s.fast_ill_conditioned += 1);
+                    continue;
+                }
+                return Err(TestCaseError::fail(format!(
+                    "fast JIT {} = {} but the interpreter says {} (its spread {spread}) {}",
+                    NAMES[k],
+                    got[k],
+                    want[i][k],
+                    context(i)
+                )));
+            }
         }
         for i in 0..n {
             let got = [f[i], du[i], dv[i], r[i], g[i], b[i]];
@@ -321,6 +418,10 @@ fn check_source(
                             stats(|s| s.excused_jumps += 1);
                             continue;
                         }
+                        if reference.non_finite_inside(us[i], vs[i]) {
+                            stats(|s| s.gpu_skipped_nonfinite += 1);
+                            continue;
+                        }
                         return Err(TestCaseError::fail(format!(
                             "WGSL {} = {} but the interpreter says {} {}",
                             NAMES[k],
@@ -333,7 +434,7 @@ fn check_source(
                 if close(out[i][0], want[i][0]) || !want[i][0].is_finite() {
                     continue;
                 }
-                if !reference.jumps(us[i], vs[i], 0) {
+                if !reference.jumps(us[i], vs[i], 0) && !reference.non_finite_inside(us[i], vs[i]) {
                     return Err(TestCaseError::fail(format!(
                         "WGSL height = {} but the interpreter says {} {}",
                         out[i][0],

@@ -345,6 +345,27 @@ impl<'a> Interpreter<'a> {
         self.function
     }
 
+    /// Whether any float value the last [`Interpreter::eval`] left behind
+    /// (every expression's latest value, constants included) is NaN or
+    /// infinite. On a fresh interpreter that answers "did this evaluation
+    /// pass through a non-finite value"; expressions in branches a run did
+    /// not take keep their zero or an earlier value. For tests of back ends
+    /// that may assume finite arithmetic (WGSL).
+    pub fn saw_non_finite(&self) -> bool {
+        self.function
+            .exprs
+            .iter()
+            .zip(&self.machine.values)
+            .any(|(expr, slot)| {
+                expr.ty.is_floatlike()
+                    && slot
+                        .floats()
+                        .iter()
+                        .take(expr.ty.width())
+                        .any(|x| !x.is_finite())
+            })
+    }
+
     /// Evaluates the function at `args` (entry points: `[u, v]`).
     pub fn eval(&mut self, args: &[Value]) -> Result<Value, InterpError> {
         let function = self.function;

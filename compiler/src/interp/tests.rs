@@ -1059,3 +1059,22 @@ fn tape_agrees_with_a_tree_walk_on_the_examples() {
     }
     assert!(checked >= 24 * 6, "only {checked} evaluations");
 }
+
+/// `saw_non_finite` reports a NaN that never reaches the result
+/// (`u != pow(u, u)` is a finite 1 for u < 0, through a NaN).
+#[test]
+fn a_non_finite_intermediate_is_reported() {
+    let mut fb = FnBuilder::entry("height", Type::Float);
+    let u = fb.arg(0);
+    let p = fb.builtin(Builtin::Pow, &[u, u], Type::Float);
+    let ne = fb.binary(BinaryOp::Ne, u, p);
+    let r = fb.push(ExprKind::Convert(ne), Type::Float);
+    let f = fb.finish(r);
+    let no_params = ParamValues { values: vec![] };
+    let mut it = Interpreter::new(&f, &no_params).unwrap();
+    assert_eq!(it.eval(&[F(-0.5), F(0.0)]).unwrap(), F(1.0));
+    assert!(it.saw_non_finite());
+    let mut fresh = Interpreter::new(&f, &no_params).unwrap();
+    assert_eq!(fresh.eval(&[F(1.0), F(0.0)]).unwrap(), F(0.0));
+    assert!(!fresh.saw_non_finite());
+}

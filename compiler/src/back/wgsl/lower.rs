@@ -591,6 +591,15 @@ impl Lowerer<'_, '_> {
                 let range = b.sub(y, x);
                 let ratio = b.div(offset, range);
                 let t = b.saturate(ratio, width);
+                // A zero range (a sharp edge: a width param set to 0) makes
+                // the ratio ±inf, which a GPU may flush: take its limit, a
+                // step at the edge, explicitly.
+                let zero = b.f32s(0.0, width);
+                let one = b.f32s(1.0, width);
+                let sharp = b.eq(range, zero);
+                let above = b.gt(offset, zero);
+                let stepped = b.select(above, one, zero);
+                let t = b.select(sharp, stepped, t);
                 let t_squared = b.mul(t, t);
                 let two = b.f32s(2.0, width);
                 let three = b.f32s(3.0, width);
