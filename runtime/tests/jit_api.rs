@@ -229,7 +229,9 @@ fn compile_times_are_reported() {
     let t = jit.compile_time();
     assert!(t.height.as_nanos() > 0 && t.height_grad.as_nanos() > 0);
     let albedo = t.albedo.expect("albedo compiled");
-    assert!(t.total >= t.height + t.height_grad + albedo);
+    // The kernels compile on threads of their own, so the total covers the
+    // slowest one, not the sum.
+    assert!(t.total >= t.height.max(t.height_grad).max(albedo));
 }
 
 #[test]

@@ -2,8 +2,8 @@
 //! evaluates it over batches of (u, v) points.
 //!
 //! [`JitShader::compile`] lowers every entry point with
-//! `wrinkle_compiler::back::clif` and owns the resulting code (freed on
-//! drop). Evaluation is safe: lengths and the param block are checked, any
+//! `wrinkle_compiler::back::clif` (one thread per entry point) and owns the
+//! resulting code (freed on drop). Evaluation is safe: lengths and the param block are checked, any
 //! point count works (the last `n % 4` points go through a padded buffer),
 //! and [`JitShader::eval_grad_grid`] spreads the rows of an image over
 //! threads with rayon. The one `unsafe` block lives in `native.rs`.
@@ -13,10 +13,12 @@ mod native;
 use std::fmt;
 use std::time::{Duration, Instant};
 
-use cranelift_codegen::isa::OwnedTargetIsa;
+use cranelift_codegen::control::ControlPlane;
+use cranelift_codegen::ir::Signature;
+use cranelift_codegen::isa::{OwnedTargetIsa, TargetFrontendConfig, TargetIsa};
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_jit::{JITBuilder, JITModule};
-use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
+use cranelift_module::{FuncId, Linkage, Module, ModuleReloc, default_libcall_names};
 use rayon::prelude::*;
 use wrinkle_compiler::back::clif::{self, Features, LANES};
 use wrinkle_compiler::ir::{self, ConstValue, ParamValues};
@@ -121,7 +123,8 @@ impl Default for JitOptions {
 }
 
 /// Wall-clock time spent compiling each entry point (lowering plus Cranelift
-/// code generation), and in total including finalization.
+/// code generation, each on its own thread, so they overlap), and in total
+/// including finalization.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CompileTimes {
     pub height: Duration,
@@ -184,6 +187,63 @@ impl fmt::Debug for JitShader {
             .field("compile_times", &self.compile_times)
             .finish_non_exhaustive()
     }
+}
+
+/// One kernel's machine code, ready to be placed in the JIT module.
+struct CompiledKernel {
+    bytes: Vec<u8>,
+    alignment: u64,
+    relocs: Vec<ModuleReloc>,
+    /// Lowering plus code generation, on the kernel's own thread.
+    elapsed: Duration,
+}
+
+fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
+    JitError::Codegen {
+        function: function.name.clone(),
+        message: e.to_string(),
+    }
+}
+
+/// Lowers `function` and compiles it for `isa` (runs on a worker thread).
+fn compile_kernel(
+    isa: &dyn TargetIsa,
+    function: &ir::Function,
+    params: &[ir::Param],
+    features: Features,
+    frontend: TargetFrontendConfig,
+    signature: &Signature,
+    id: FuncId,
+) -> Result<CompiledKernel, JitError> {
+    let started = Instant::now();
+    let mut ctx = cranelift_codegen::Context::new();
+    ctx.func.signature = signature.clone();
+    clif::translate_function(function, params, features, frontend, &mut ctx.func).map_err(|e| {
+        JitError::Lowering {
+            function: function.name.clone(),
+            message: e.message,
+        }
+    })?;
+    let alignment = ctx
+        .compile(isa, &mut ControlPlane::default())
+        .map_err(|e| codegen_error(function, &format!("{:?}", e.inner)))?
+        .buffer
+        .alignment;
+    let Some(code) = ctx.compiled_code() else {
+        return Err(codegen_error(function, &"no code after compiling"));
+    };
+    let relocs = code
+        .buffer
+        .relocs()
+        .iter()
+        .map(|reloc| ModuleReloc::from_mach_reloc(reloc, &ctx.func, id))
+        .collect();
+    Ok(CompiledKernel {
+        bytes: code.code_buffer().to_vec(),
+        alignment: u64::from(alignment),
+        relocs,
+        elapsed: started.elapsed(),
+    })
 }
 
 fn host_isa() -> Result<OwnedTargetIsa, JitError> {
@@ -253,7 +313,6 @@ impl JitShader {
         let frontend = isa.frontend_config();
         let signature = clif::kernel_signature(isa.default_call_conv());
         let mut jit = JITModule::new(JITBuilder::with_isa(isa, default_libcall_names()));
-        let mut ctx = jit.make_context();
         let mut entries: Vec<(FuncId, usize)> = Vec::new();
         let mut kernels = [None; 3];
         let mut times = CompileTimes::default();
@@ -262,34 +321,53 @@ impl JitShader {
             (Entry::HeightGrad, Some(&module.height_grad)),
             (Entry::Albedo, module.albedo.as_ref()),
         ];
+        let mut jobs = Vec::new();
         for (entry, function) in functions {
             let Some(function) = function.filter(|_| wanted.contains(&entry)) else {
                 continue;
             };
-            let t0 = Instant::now();
-            let codegen = |e: &dyn fmt::Display| JitError::Codegen {
-                function: function.name.clone(),
-                message: e.to_string(),
-            };
             let id = jit
                 .declare_function(entry.name(), Linkage::Local, &signature)
-                .map_err(|e| codegen(&e))?;
-            ctx.func.signature = signature.clone();
-            clif::translate_function(function, &module.params, features, frontend, &mut ctx.func)
-                .map_err(|e| JitError::Lowering {
-                function: function.name.clone(),
-                message: e.message,
-            })?;
-            jit.define_function(id, &mut ctx)
-                .map_err(|e| codegen(&format!("{e:?}")))?;
-            jit.clear_context(&mut ctx);
+                .map_err(|e| codegen_error(function, &e))?;
+            jobs.push((entry, function, id));
+        }
+        // Lower and compile the kernels on one thread each (the ISA is
+        // shared and `Sync`, every thread owns its `Context`): on two cores
+        // a three-kernel shader compiles in about the time of its largest
+        // kernel plus half the rest. The machine code is then copied into
+        // the module in a fixed order.
+        let isa = jit.isa();
+        let compiled: Vec<Result<CompiledKernel, JitError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = jobs
+                .iter()
+                .map(|&(_, function, id)| {
+                    let signature = &signature;
+                    let params = &module.params;
+                    scope.spawn(move || {
+                        compile_kernel(isa, function, params, features, frontend, signature, id)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .zip(&jobs)
+                .map(|(handle, &(_, function, _))| {
+                    handle.join().unwrap_or_else(|_| {
+                        Err(codegen_error(function, &"the compiler thread panicked"))
+                    })
+                })
+                .collect()
+        });
+        for ((entry, function, id), kernel) in jobs.into_iter().zip(compiled) {
+            let kernel = kernel?;
+            jit.define_function_bytes(id, kernel.alignment, &kernel.bytes, &kernel.relocs)
+                .map_err(|e| codegen_error(function, &format!("{e:?}")))?;
             kernels[entry.index()] = Some(entries.len());
             entries.push((id, function.ret_ty.width()));
-            let elapsed = t0.elapsed();
             match entry {
-                Entry::Height => times.height = elapsed,
-                Entry::HeightGrad => times.height_grad = elapsed,
-                Entry::Albedo => times.albedo = Some(elapsed),
+                Entry::Height => times.height = kernel.elapsed,
+                Entry::HeightGrad => times.height_grad = kernel.elapsed,
+                Entry::Albedo => times.albedo = Some(kernel.elapsed),
             }
         }
         jit.finalize_definitions().map_err(|e| JitError::Codegen {
