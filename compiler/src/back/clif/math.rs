@@ -1,26 +1,32 @@
 //! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
 //!
-//! `sin` and `cos` (the functions every noise gradient `(cos a, sin a)` and
-//! every derivative of a wave calls) always come as a pair sharing one range
-//! reduction: with FMA an f32 Cody–Waite reduction for |x| ≤ 131072, a cold
-//! branch to an exact f64 reduction otherwise (and always without FMA), then
-//! Cephes' f32 minimax polynomials; ≤ 1.6 ulp measured, everywhere. `exp
-//! exp2 log log2 pow` are computed in `f64x2` halves and rounded once to
-//! f32, so they are correctly rounded in all but a vanishing fraction of
-//! cases, as glibc's versions are (sums with cancellation and exponentials
-//! of large arguments amplify a last-ulp difference from the interpreter's
-//! libm). The rest (`tan asin acos atan atan2 sinh cosh tanh`) are the
-//! classic Cephes single-precision kernels (Moshier; coefficients are
-//! Cephes' published values in their shortest f32 form): Cody–Waite range
-//! reduction and a short minimax polynomial. Lanes are combined by masks
-//! instead of branches. Special values (±0, ±inf, NaN, out-of-domain)
-//! follow C / Rust `f32` semantics, checked lane by lane with compare +
-//! select.
+//! Two flavours ([`super::Features::fast_math`]):
+//! - *precise* (the default): `sin cos exp exp2 log log2 pow` are computed
+//!   in `f64x2` halves and rounded once to f32, so they are correctly
+//!   rounded in all but a vanishing fraction of cases, as glibc's versions
+//!   are: noise gradients are `(cos a, sin a)`, and domain-warped noise or
+//!   sums with cancellation amplify a last-ulp difference from the
+//!   interpreter's libm.
+//! - *fast* (the renderer's): `sin` and `cos` reduce by an f32 Cody–Waite
+//!   step in three FMAs for |x| ≤ 131072 (a cold branch takes the exact f64
+//!   reduction beyond, and every group without FMA), then Cephes' f32
+//!   minimax polynomials; `exp` is the f32 kernel `sinh`/`cosh`/`tanh` use.
+//!   `exp2 log log2 pow` stay precise.
 //!
-//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): `sin
-//! cos` ≤ 1.6 ulp; the f64-based functions ≤ 0.5 ulp; the Cephes ones ≤ 2.5
-//! ulp (`atan2` ≤ 3.1). `tan` reduces exactly for |x| < ~1.6e6 (multiples
-//! of π/2 split into 4-bit f32 pieces so `k·piece` is exact).
+//! In both, `sin` and `cos` of one operand share one reduction, and the
+//! rest (`tan asin acos atan atan2 sinh cosh tanh`) are the classic Cephes
+//! single-precision kernels (Moshier; coefficients are Cephes' published
+//! values in their shortest f32 form): Cody–Waite range reduction and a
+//! short minimax polynomial. Lanes are combined by masks; the one branch is
+//! the fast reduction's uniform test. Special values (±0, ±inf, NaN,
+//! out-of-domain) follow C / Rust `f32` semantics, checked lane by lane with
+//! compare + select.
+//!
+//! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): the
+//! f64-based functions ≤ 0.5 ulp; fast `sin cos` ≤ 1.6 ulp and fast `exp`
+//! ≤ 1 ulp at every argument; the Cephes ones ≤ 2.5 ulp (`atan2` ≤ 3.1).
+//! `tan` reduces exactly for |x| < ~1.6e6 (multiples of π/2 split into
+//! 4-bit f32 pieces so `k·piece` is exact).
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{InstBuilder, Value, types};
