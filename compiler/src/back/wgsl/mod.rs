@@ -588,7 +588,7 @@ fn write_error(target: Target) -> impl Fn(&dyn std::error::Error) -> WgslError {
 /// [`header`] comment first. What it exports, and where the params uniform
 /// and the bake kernel's buffers are bound, is described in the module docs
 /// and in the header; `opts` sets the name prefix, the `@group`/`@binding`
-/// and whether the bake kernel is included. Same as [`write`] with
+/// and whether the bake kernel is included. Same as [`write`](fn@write) with
 /// [`Target::Wgsl`].
 ///
 /// ```
