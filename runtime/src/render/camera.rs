@@ -8,7 +8,7 @@ use glam::Vec3;
 
 use super::shapes::ShapeKind;
 
-/// A pinhole camera. Image coordinates run x right and y down over [0,1].
+/// A pinhole camera. Image coordinates run x right and y down over [0, 1].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     pub eye: Vec3,
@@ -64,7 +64,7 @@ impl Camera {
         Camera::look_at(eye, target, fov_deg, aspect)
     }
 
-    /// The unit direction of the ray through image point (x, y) ∈ [0,1]².
+    /// The unit direction of the ray through image point (x, y) ∈ [0, 1]².
     #[inline]
     pub fn ray_dir(&self, x: f32, y: f32) -> Vec3 {
         let sx = (2.0 * x - 1.0) * self.tan_half_fov * self.aspect;

@@ -13,7 +13,7 @@
 //! (|vOs| / |2·UV area| in MikkTSpace's notation). So
 //! `dpdu = tangent · fMagS` and `dpdv = bitangent · fMagT` are ∂P/∂u and
 //! ∂P/∂v of the mesh's own parameterisation, projected onto the vertex's
-//! tangent plane: a unit quad mapped to [0,1]² gets dpdu = (1,0,0) and
+//! tangent plane: a unit quad mapped to [0, 1]² gets dpdu = (1,0,0) and
 //! dpdv = (0,1,0), and scaling the mesh by 2 doubles both. The bitangent is
 //! MikkTSpace's own ∂P/∂t direction (not n × t), so sheared mappings keep
 //! their shear and mirrored ones their handedness.

@@ -73,7 +73,7 @@ impl ShadeMode {
 pub enum Background {
     /// The environment itself.
     Environment,
-    /// A solid colour, given as display (sRGB) values in [0,1].
+    /// A solid colour, given as display (sRGB) values in [0, 1].
     Solid(Vec3),
 }
 

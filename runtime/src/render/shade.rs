@@ -232,7 +232,7 @@ pub fn srgb_to_linear(c: u8) -> f32 {
     SRGB8_TO_LINEAR[c as usize]
 }
 
-/// A display value in [0,1] (clamped, NaN → 0) as linear, by table.
+/// A display value in [0, 1] (clamped, NaN → 0) as linear, by table.
 #[inline]
 pub fn srgb_unit_to_linear(c: f32) -> f32 {
     let x = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) } * DECODE_STEPS as f32;
@@ -249,7 +249,7 @@ pub fn linear_to_srgb8(x: f32) -> u8 {
     LINEAR_TO_SRGB8[(x * (ENCODE_STEPS - 1) as f32 + 0.5) as usize]
 }
 
-/// A value in [0,1] (clamped, NaN → 0) as an 8-bit channel: `round(c·255)`.
+/// A value in [0, 1] (clamped, NaN → 0) as an 8-bit channel: `round(c·255)`.
 #[inline]
 pub fn unit_to_u8(c: f32) -> u8 {
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };

@@ -1,6 +1,6 @@
 //! The analytic preview shapes: plane, sphere, cylinder and torus.
 //!
-//! Each maps its surface parameters (s, t) ∈ [0,1]² to the shader's
+//! Each maps its surface parameters (s, t) ∈ [0, 1]² to the shader's
 //! (u, v) = (s·tile_u, t·tile_v), so a tiling factor repeats the texture
 //! without changing the geometry; `dpdu`/`dpdv` are derivatives with respect
 //! to the shader's (u, v). World space is y-up and every shape's (u, v) frame
@@ -178,7 +178,7 @@ pub struct Plane {
 }
 
 impl Plane {
-    /// The point at surface parameters (s, t) ∈ [0,1]².
+    /// The point at surface parameters (s, t) ∈ [0, 1]².
     pub fn sample(&self, s: f32, t: f32) -> SurfaceSample {
         let p = Vec3::new(self.size * (s - 0.5), 0.0, -self.size * (t - 0.5));
         tiled(
@@ -639,7 +639,7 @@ impl Shape {
         (Vec3::ZERO, r)
     }
 
-    /// The sample at surface parameters (s, t) ∈ [0,1]² (before tiling).
+    /// The sample at surface parameters (s, t) ∈ [0, 1]² (before tiling).
     pub fn sample(&self, s: f32, t: f32) -> SurfaceSample {
         match self {
             Shape::Plane(x) => x.sample(s, t),

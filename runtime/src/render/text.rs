@@ -90,7 +90,7 @@ impl Canvas<'_> {
         }
     }
 
-    /// Darkens a rectangle towards black by `amount` ∈ [0,1] (clipped).
+    /// Darkens a rectangle towards black by `amount` ∈ [0, 1] (clipped).
     pub fn shade_rect(&mut self, x: i64, y: i64, w: u32, h: u32, amount: f32) {
         let keep = (1.0 - amount).clamp(0.0, 1.0);
         for yy in y.max(0)..(y + i64::from(h)).min(i64::from(self.height)) {
