@@ -7,7 +7,7 @@ mod preview_support;
 use glam::{Vec2, Vec3};
 use preview_support::{foreground_mask, fully_covered, render};
 use wrinkle_runtime::render::camera::Camera;
-use wrinkle_runtime::render::raycast::ShadeMode;
+use wrinkle_runtime::render::raycast::{Image, ShadeMode};
 use wrinkle_runtime::render::shade::{Lighting, Material};
 use wrinkle_runtime::render::shapes::Sphere;
 
@@ -28,6 +28,23 @@ fn camera(distance: f32) -> Camera {
     Camera::look_at(Vec3::new(0.0, 0.0, distance), Vec3::ZERO, 30.0, 1.0)
 }
 
+/// The rocky unit-diameter sphere seen from `distance` on +z, under studio
+/// lights, `size`² pixels at `spp` samples in `mode`.
+fn rocky_sphere(distance: f32, mode: ShadeMode, size: u32, spp: u32) -> Image {
+    let cam = camera(distance);
+    let lighting = Lighting::studio(&cam);
+    render(
+        ROCKY,
+        &sphere(),
+        cam,
+        &lighting,
+        Material::default(),
+        mode,
+        size,
+        spp,
+    )
+}
+
 /// Area in pixels of the sphere's image: a cone of half-angle asin(r/d)
 /// around the view axis cuts the image plane in a disc of radius tan(α).
 fn analytic_disc_area(radius: f32, distance: f32, cam: &Camera, size: u32) -> f64 {
@@ -39,20 +56,9 @@ fn analytic_disc_area(radius: f32, distance: f32, cam: &Camera, size: u32) -> f6
 #[test]
 fn sphere_silhouette_is_the_analytic_disc() {
     let size = 512;
-    let cam = camera(2.2);
-    let lighting = Lighting::studio(&cam);
-    let image = render(
-        ROCKY,
-        &sphere(),
-        cam,
-        &lighting,
-        Material::default(),
-        ShadeMode::Flat,
-        size,
-        1,
-    );
+    let image = rocky_sphere(2.2, ShadeMode::Flat, size, 1);
     let area = foreground_mask(&image).iter().filter(|&&m| m).count() as f64;
-    let want = analytic_disc_area(0.5, 2.2, &cam, size);
+    let want = analytic_disc_area(0.5, 2.2, &camera(2.2), size);
     let err = (area - want).abs() / want;
     assert!(
         want > 0.3 * f64::from(size * size),
@@ -68,55 +74,21 @@ fn sphere_silhouette_is_the_analytic_disc() {
 #[test]
 fn supersampled_coverage_matches_the_disc_closely() {
     let size = 256;
-    let cam = camera(2.0);
-    let lighting = Lighting::studio(&cam);
-    let image = render(
-        ROCKY,
-        &sphere(),
-        cam,
-        &lighting,
-        Material::default(),
-        ShadeMode::Flat,
-        size,
-        16,
-    );
+    let image = rocky_sphere(2.0, ShadeMode::Flat, size, 16);
     let covered: f64 = image.coverage.iter().map(|&c| f64::from(c) / 255.0).sum();
-    let want = analytic_disc_area(0.5, 2.0, &cam, size);
+    let want = analytic_disc_area(0.5, 2.0, &camera(2.0), size);
     let err = (covered - want).abs() / want;
     assert!(err < 0.003, "coverage {covered:.1} vs analytic {want:.1}");
 }
 
 #[test]
 fn bump_mapping_leaves_the_silhouette_alone() {
-    let size = 192;
-    let cam = camera(2.0);
-    let lighting = Lighting::studio(&cam);
-    let flat = render(
-        ROCKY,
-        &sphere(),
-        cam,
-        &lighting,
-        Material::default(),
-        ShadeMode::Flat,
-        size,
-        4,
-    );
-    let bump = render(
-        ROCKY,
-        &sphere(),
-        cam,
-        &lighting,
-        Material::default(),
-        ShadeMode::Bump,
-        size,
-        4,
-    );
+    let flat = rocky_sphere(2.0, ShadeMode::Flat, 192, 4);
+    let bump = rocky_sphere(2.0, ShadeMode::Bump, 192, 4);
     assert_eq!(flat.coverage, bump.coverage);
     assert_eq!(fully_covered(&flat), fully_covered(&bump));
     // Pure background pixels are the same set too.
-    let bg = |img: &wrinkle_runtime::render::raycast::Image| -> Vec<bool> {
-        img.coverage.iter().map(|&c| c == 0).collect()
-    };
+    let bg = |img: &Image| -> Vec<bool> { img.coverage.iter().map(|&c| c == 0).collect() };
     assert_eq!(bg(&flat), bg(&bump));
     // ...while the bumps do change the shading inside it.
     assert_ne!(flat.rgb, bump.rgb);
