@@ -156,6 +156,21 @@ pub enum Look {
     MatchPreview,
 }
 
+/// A private runtime directory for Mesa's Vulkan loader, which warns
+/// without one: when `XDG_RUNTIME_DIR` is unset, creates a 0700 directory
+/// under the temp dir and returns it, for the caller to set (setting the
+/// environment is only sound while no other thread reads it).
+pub fn private_runtime_dir() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("wgpu-sphere-xdg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).ok()?;
+    let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+    Some(dir)
+}
+
 /// Renders the sphere with `params` into a `size`×`size` image ([`Look::Demo`]).
 pub fn render(params: &RipplesParams, size: u32) -> Result<image::RgbaImage, RenderError> {
     render_look(params, size, Look::Demo)

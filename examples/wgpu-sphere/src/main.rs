@@ -5,18 +5,12 @@
 //! `wgpu_sphere::matching::PREVIEW_ARGS`.
 //! Exit status 2 when there is no Vulkan adapter, 1 on any other error.
 
-use wgpu_sphere::{Look, RenderError, RipplesParams, render_look};
+use wgpu_sphere::{Look, RenderError, RipplesParams, private_runtime_dir, render_look};
 
 fn main() {
-    // Mesa's Vulkan loader warns without a runtime dir; give it a private one.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let dir = std::env::temp_dir().join(format!("wgpu-sphere-xdg-{}", std::process::id()));
-        if std::fs::create_dir_all(&dir).is_ok() {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-            // SAFETY: still single-threaded: nothing else reads the environment yet.
-            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
-        }
+    if let Some(dir) = private_runtime_dir() {
+        // SAFETY: still single-threaded: nothing else reads the environment yet.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
     }
     if let Err((code, message)) = run() {
         eprintln!("error: {message}");

@@ -8,7 +8,7 @@
 //! it is skipped and passes, unless `CI=true`.
 
 use glam::Vec3;
-use wgpu_sphere::{BACKGROUND, Look, RenderError, RipplesParams, render_look};
+use wgpu_sphere::{BACKGROUND, Look, RipplesParams, render_look};
 use wrinkle_runtime::render::env::Environment;
 use wrinkle_runtime::render::preview::{self, PreviewMode, PreviewOptions};
 use wrinkle_runtime::render::raycast::{Background, NoProgress};
@@ -16,17 +16,9 @@ use wrinkle_runtime::render::raycast::{Background, NoProgress};
 const SIZE: u32 = 256;
 const SOURCE: &str = include_str!("../shaders/ripples.bump");
 
-fn set_runtime_dir() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let dir = std::env::temp_dir().join(format!("wgpu-sphere-xdg-{}", std::process::id()));
-        if std::fs::create_dir_all(&dir).is_ok() {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-            // SAFETY: the only test of this binary; wgpu reads it afterwards.
-            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
-        }
-    }
-}
+mod support;
+
+use support::{set_runtime_dir, skip};
 
 /// The CPU preview of ripples.bump with `params` (`NAME=VALUE`), RGB.
 fn cpu_preview(params: &[&str]) -> Vec<u8> {
@@ -92,16 +84,7 @@ fn the_gpu_image_agrees_with_the_cpu_preview() {
     };
     let gpu = match render_look(&params, SIZE, Look::MatchPreview) {
         Ok(image) => image,
-        Err(e) => {
-            let message = format!("the_gpu_image_agrees_with_the_cpu_preview: {e}");
-            assert!(
-                std::env::var("CI").as_deref() != Ok("true")
-                    && matches!(e, RenderError::NoAdapter(_)),
-                "{message}"
-            );
-            eprintln!("{message}: skipped");
-            return;
-        }
+        Err(e) => return skip("the_gpu_image_agrees_with_the_cpu_preview", &e),
     };
     assert_eq!(gpu.dimensions(), (SIZE, SIZE));
 

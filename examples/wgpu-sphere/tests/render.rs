@@ -9,25 +9,35 @@ use wgpu_sphere::{
     AMBIENT, BACKGROUND, LIGHT_DIRECTION, Look, RenderError, RipplesParams, render, render_look,
 };
 
-fn set_runtime_dir() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let dir = std::env::temp_dir().join(format!("wgpu-sphere-xdg-{}", std::process::id()));
-        if std::fs::create_dir_all(&dir).is_ok() {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
-            // SAFETY: both tests set the same value; wgpu reads it afterwards.
-            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
-        }
-    }
-}
+mod support;
 
-fn skip(test: &str, error: &RenderError) {
-    let message = format!("{test}: {error}");
+use support::{set_runtime_dir, skip};
+
+/// Runs the example binary writing a PNG with `args`; `None` (reported as
+/// skipped) when it finds no Vulkan adapter (exit status 2).
+fn run_binary(test: &str, args: &[&str]) -> Option<image::RgbaImage> {
+    set_runtime_dir();
+    let dir = std::env::temp_dir().join(format!("wgpu-sphere-{test}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("sphere.png");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wgpu-sphere"))
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    if run.status.code() == Some(2) {
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        skip(test, &RenderError::NoAdapter(stderr.trim().to_string()));
+        return None;
+    }
     assert!(
-        std::env::var("CI").as_deref() != Ok("true") && matches!(error, RenderError::NoAdapter(_)),
-        "{message}"
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
     );
-    eprintln!("{message}: skipped");
+    let image = image::open(&out).expect("a PNG").to_rgba8();
+    std::fs::remove_dir_all(&dir).unwrap();
+    Some(image)
 }
 
 #[test]
@@ -88,60 +98,22 @@ fn renders_a_bump_mapped_sphere() {
 
 #[test]
 fn the_binary_writes_a_png() {
-    set_runtime_dir();
-    let dir = std::env::temp_dir().join(format!("wgpu-sphere-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("sphere.png");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wgpu-sphere"))
-        .arg(&out)
-        .args(["--size", "64", "--freq", "80"])
-        .output()
-        .unwrap();
-    if run.status.code() == Some(2) {
-        let stderr = String::from_utf8_lossy(&run.stderr);
-        return skip(
-            "the_binary_writes_a_png",
-            &RenderError::NoAdapter(stderr.trim().to_string()),
-        );
-    }
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let image = image::open(&out).expect("a PNG").to_rgba8();
+    let args = ["--size", "64", "--freq", "80"];
+    let Some(image) = run_binary("the_binary_writes_a_png", &args) else {
+        return;
+    };
     assert_eq!(image.dimensions(), (64, 64));
     assert_eq!(image.get_pixel(0, 0).0, BACKGROUND);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn the_binary_draws_the_preview_look_on_request() {
-    set_runtime_dir();
-    let dir = std::env::temp_dir().join(format!("wgpu-sphere-match-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("sphere.png");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wgpu-sphere"))
-        .arg(&out)
-        .args(["--size", "64", "--match-preview"])
-        .output()
-        .unwrap();
-    if run.status.code() == Some(2) {
-        let stderr = String::from_utf8_lossy(&run.stderr);
-        return skip(
-            "the_binary_draws_the_preview_look_on_request",
-            &RenderError::NoAdapter(stderr.trim().to_string()),
-        );
-    }
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let written = image::open(&out).expect("a PNG").to_rgba8();
+    let args = ["--size", "64", "--match-preview"];
+    let Some(written) = run_binary("the_binary_draws_the_preview_look_on_request", &args) else {
+        return;
+    };
     let expected = render_look(&RipplesParams::default(), 64, Look::MatchPreview).unwrap();
     let demo = render(&RipplesParams::default(), 64).unwrap();
     assert!(written == expected, "the PNG is not the MatchPreview image");
     assert!(written != demo, "--match-preview drew the demo look");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
