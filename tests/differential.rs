@@ -45,7 +45,7 @@ use proptest::test_runner::{Config, RngSeed, TestRunner};
 use wrinkle_compiler::back::wgsl::{Options, Target};
 use wrinkle_compiler::interp::{Interpreter, Value};
 use wrinkle_compiler::ir::{Module, ParamValues};
-use wrinkle_runtime::jit::{JitOptions, JitShader};
+use wrinkle_runtime::jit::{JitError, JitOptions, JitShader};
 
 /// SPEC §9: 1e-5 relative or 1e-6 absolute; NaN matches NaN, infinities exactly.
 fn close(got: f32, want: f32) -> bool {
@@ -238,6 +238,27 @@ impl<'a> Reference<'a> {
     }
 }
 
+/// F, F_u, F_v, then albedo rgb (zeros when absent) of `jit` at every
+/// point, laid out like [`Reference::outputs`].
+fn jit_outputs(
+    jit: &JitShader,
+    module: &Module,
+    params: &ParamValues,
+    us: &[f32],
+    vs: &[f32],
+) -> Result<Vec<[f32; 6]>, JitError> {
+    let n = us.len();
+    let (mut f, mut du, mut dv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    jit.eval_grad(params, us, vs, &mut f, &mut du, &mut dv)?;
+    let (mut r, mut g, mut b) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    if module.albedo.is_some() {
+        jit.eval_albedo(params, us, vs, &mut r, &mut g, &mut b)?;
+    }
+    Ok((0..n)
+        .map(|i| [f[i], du[i], dv[i], r[i], g[i], b[i]])
+        .collect())
+}
+
 /// Lavapipe's shader compiler takes minutes on the largest generated
 /// programs (noise inlined many times over): those skip the GPU, counted.
 const GPU_MAX_EXPRS: usize = 2500;
@@ -312,27 +333,15 @@ fn check_source(
             )
         };
 
-        let (mut f, mut du, mut dv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        jit.eval_grad(params, &us, &vs, &mut f, &mut du, &mut dv)
+        let outputs = jit_outputs(&jit, module, params, &us, &vs)
             .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
         let mut h = vec![0.0; n];
         jit.eval_height(params, &us, &vs, &mut h)
             .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
-        let (mut r, mut g, mut b) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        if module.albedo.is_some() {
-            jit.eval_albedo(params, &us, &vs, &mut r, &mut g, &mut b)
-                .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
-        }
-        let (mut ff, mut fdu, mut fdv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        fast.eval_grad(params, &us, &vs, &mut ff, &mut fdu, &mut fdv)
+        let fast_outputs = jit_outputs(&fast, module, params, &us, &vs)
             .map_err(|e| TestCaseError::fail(format!("fast JIT eval: {e}\n{source}")))?;
-        let (mut fr, mut fg, mut fb) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        if module.albedo.is_some() {
-            fast.eval_albedo(params, &us, &vs, &mut fr, &mut fg, &mut fb)
-                .map_err(|e| TestCaseError::fail(format!("fast JIT eval: {e}\n{source}")))?;
-        }
         for i in 0..n {
-            let got = [ff[i], fdu[i], fdv[i], fr[i], fg[i], fb[i]];
+            let got = fast_outputs[i];
             for k in 0..6 {
                 if close(got[k], want[i][k]) {
                     continue;
@@ -356,7 +365,7 @@ fn check_source(
             }
         }
         for i in 0..n {
-            let got = [f[i], du[i], dv[i], r[i], g[i], b[i]];
+            let got = outputs[i];
             for k in 0..6 {
                 if !close(got[k], want[i][k]) {
                     if reference.jumps(us[i], vs[i], k) {
