@@ -34,6 +34,8 @@ mod bumpgen;
 #[path = "../compiler/tests/wgsl_support/gpu.rs"]
 #[allow(dead_code)]
 mod gpu;
+#[path = "../runtime/tests/jit_support/ulp.rs"]
+mod ulp;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, mpsc};
@@ -42,6 +44,7 @@ use std::time::{Duration, Instant};
 use bumpgen::Program;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
+use ulp::nudge;
 use wrinkle_compiler::back::wgsl::{Options, Target};
 use wrinkle_compiler::interp::{Interpreter, Value};
 use wrinkle_compiler::ir::{Module, ParamValues};
@@ -56,14 +59,6 @@ fn close(got: f32, want: f32) -> bool {
         return want == got;
     }
     (got - want).abs() <= (1e-5 * want.abs()).max(1e-6)
-}
-
-/// `x` moved by `steps` ulps (away from zero for positive steps).
-fn nudge(x: f32, steps: i32) -> f32 {
-    if x == 0.0 {
-        return f32::from_bits(steps.unsigned_abs()) * steps.signum() as f32;
-    }
-    f32::from_bits((x.to_bits() as i64 + steps as i64 * x.signum() as i64) as u32)
 }
 
 /// Counters printed at the end (so a run shows what it really compared).

@@ -20,6 +20,7 @@ mod jit_support;
 
 use std::path::{Path, PathBuf};
 
+use jit_support::ulp::nudge;
 use jit_support::{Rng, close, interp};
 use wrinkle_compiler::ir::{ConstValue, Function, Module, ParamValues};
 use wrinkle_runtime::jit::{Entry, JitOptions, JitShader};
@@ -147,14 +148,6 @@ fn points() -> (Vec<f32>, Vec<f32>) {
         }
     }
     (u, v)
-}
-
-/// `x` moved by `steps` ulps.
-fn nudge(x: f32, steps: i32) -> f32 {
-    if x == 0.0 {
-        return f32::from_bits(steps.unsigned_abs()) * steps.signum() as f32;
-    }
-    f32::from_bits((x.to_bits() as i64 + steps as i64 * x.signum() as i64) as u32)
 }
 
 /// Outcome of comparing one entry point.
@@ -308,16 +301,7 @@ fn report(name: &str, c: &Comparison, percent: usize) {
 
 /// The JIT flavours checked, each with its limit on ill-conditioned values
 /// (percent).
-const FLAVOURS: [(JitOptions, usize); 2] = [
-    (
-        JitOptions {
-            allow_fma: true,
-            fast_math: false,
-        },
-        1,
-    ),
-    (JitOptions::FAST, 3),
-];
+const FLAVOURS: [(JitOptions, usize); 2] = [(JitOptions::PRECISE, 1), (JitOptions::FAST, 3)];
 
 #[test]
 fn shader_files_agree_with_the_interpreter() {

@@ -106,19 +106,22 @@ pub struct JitOptions {
 }
 
 impl JitOptions {
+    /// The default: FMA where the host has it, precise transcendentals.
+    pub const PRECISE: JitOptions = JitOptions {
+        allow_fma: true,
+        fast_math: false,
+    };
+
     /// What the renderer uses: FMA where the host has it, fast `sin`/`cos`/`exp`.
     pub const FAST: JitOptions = JitOptions {
-        allow_fma: true,
         fast_math: true,
+        ..JitOptions::PRECISE
     };
 }
 
 impl Default for JitOptions {
     fn default() -> Self {
-        JitOptions {
-            allow_fma: true,
-            fast_math: false,
-        }
+        JitOptions::PRECISE
     }
 }
 

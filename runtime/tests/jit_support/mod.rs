@@ -2,6 +2,8 @@
 //! points, and the SPEC §9 tolerance check.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+pub mod ulp;
+
 use wrinkle_compiler::interp::{Interpreter, Value};
 use wrinkle_compiler::ir::{
     BinaryOp, Block, Builtin, ConstValue, Expr, ExprId, ExprKind, Function, Literal, Local,
