@@ -30,24 +30,24 @@ fn operand_types(builtin: Builtin) -> Vec<Type> {
 fn operand(b: &mut FnBuilder, ty: Type, salt: f32) -> ExprId {
     let u = b.u();
     let v = b.v();
-    let s = b.f(salt);
+    let s = b.float(salt);
     let us = b.mul(u, s);
     let x = b.add(us, v);
     match ty {
         Type::Float => x,
         Type::Int => {
-            let scale = b.f(100.0);
+            let scale = b.float(100.0);
             let scaled = b.mul(x, scale);
             b.convert(scaled, Type::Int)
         }
         Type::Bool => {
-            let half = b.f(0.5);
-            b.bin(BinaryOp::Lt, x, half)
+            let half = b.float(0.5);
+            b.binary(BinaryOp::Lt, x, half)
         }
         _ => {
             let components: Vec<ExprId> = (0..ty.width())
                 .map(|k| {
-                    let offset = b.f(k as f32 * 0.25 - 0.3);
+                    let offset = b.float(k as f32 * 0.25 - 0.3);
                     b.add(x, offset)
                 })
                 .collect();
@@ -75,9 +75,9 @@ fn everything_module() -> Module {
         param("tint", ConstValue::Float(vec![1.0, 0.5, 0.25, 1.0])),
         param("shift", ConstValue::Float(vec![0.1, 0.2])),
     ];
-    let mut b = FnBuilder::new("height", Type::Float, &params);
+    let mut b = FnBuilder::entry("height", Type::Float).with_params(&params);
     let acc = b.local("acc", Type::Float);
-    let zero = b.f(0.0);
+    let zero = b.float(0.0);
     b.store(acc, zero);
     let mut salt = 0.5;
     for &builtin in Builtin::ALL {
@@ -103,7 +103,7 @@ fn everything_module() -> Module {
         for ty in [Type::Int, Type::Float, Type::Vec3] {
             let x = operand(&mut b, ty, 1.5);
             let y = operand(&mut b, ty, -2.5);
-            let r = b.bin(op, x, y);
+            let r = b.binary(op, x, y);
             let r = to_float(&mut b, r);
             let current = b.load(acc);
             let sum = b.add(current, r);
@@ -111,50 +111,50 @@ fn everything_module() -> Module {
         }
     }
     // Params of every type, a swizzle, a select, boolean logic.
-    let scale = b.param(0);
-    let offset = b.param(1);
-    let count = b.param(2);
-    let tint = b.param(3);
-    let shift = b.param(4);
+    let scale = b.declared_param(0);
+    let offset = b.declared_param(1);
+    let count = b.declared_param(2);
+    let tint = b.declared_param(3);
+    let shift = b.declared_param(4);
     let yx = b.swizzle(offset, &[1, 0]);
     let moved = b.add(yx, shift);
     let mx = b.extract(moved, 0);
     let tw = b.extract(tint, 3);
     let u = b.u();
-    let lt = b.bin(BinaryOp::Lt, u, mx);
+    let lt = b.binary(BinaryOp::Lt, u, mx);
     let not = b.not(lt);
-    let both = b.bin(BinaryOp::And, lt, not);
-    let either = b.bin(BinaryOp::Or, lt, both);
+    let both = b.binary(BinaryOp::And, lt, not);
+    let either = b.binary(BinaryOp::Or, lt, both);
     let chosen = b.select(either, scale, tw);
     let current = b.load(acc);
     let sum = b.add(current, chosen);
     b.store(acc, sum);
     // if / else and nested loops with a param bound and negative ranges.
-    b.if_(
+    b.if_else(
         lt,
         |b| {
-            let one = b.f(1.0);
+            let one = b.float(1.0);
             let current = b.load(acc);
             let sum = b.add(current, one);
             b.store(acc, sum);
         },
         |b| {
-            let two = b.f(2.0);
+            let two = b.float(2.0);
             let current = b.load(acc);
             let product = b.mul(current, two);
             b.store(acc, product);
         },
     );
-    let start = b.i(-2);
-    b.for_("i", start, count, |b, i| {
+    let start = b.int(-2);
+    b.for_range("i", start, count, |b, i| {
         let i_value = b.load(i);
-        let start = b.i(i32::MIN);
-        let end = b.i(i32::MAX);
-        b.for_("j", start, end, |b, j| {
+        let start = b.int(i32::MIN);
+        let end = b.int(i32::MAX);
+        b.for_range("j", start, end, |b, j| {
             let j_value = b.load(j);
             let prod = b.mul(i_value, j_value);
             let as_float = b.convert(prod, Type::Float);
-            let tiny = b.f(1e-9);
+            let tiny = b.float(1e-9);
             let scaled = b.mul(as_float, tiny);
             let current = b.load(acc);
             let sum = b.add(current, scaled);
@@ -164,16 +164,16 @@ fn everything_module() -> Module {
     let result = b.load(acc);
     let height = b.finish(result);
 
-    let mut g = FnBuilder::new("height_grad", Type::Vec3, &params);
+    let mut g = FnBuilder::entry("height_grad", Type::Vec3).with_params(&params);
     let u = g.u();
     let v = g.v();
-    let s = g.param(0);
+    let s = g.declared_param(0);
     let f = g.mul(u, s);
     let grad = g.compose(&[f, s, v]);
     let height_grad = g.finish(grad);
 
-    let mut a = FnBuilder::new("albedo", Type::Vec3, &params);
-    let t = a.param(3);
+    let mut a = FnBuilder::entry("albedo", Type::Vec3).with_params(&params);
+    let t = a.declared_param(3);
     let rgb = a.swizzle(t, &[0, 1, 2]);
     let albedo = a.finish(rgb);
 
@@ -187,12 +187,12 @@ fn everything_module() -> Module {
 
 /// `F = u * v` without params or albedo.
 fn minimal_module() -> Module {
-    let mut b = FnBuilder::new("height", Type::Float, &[]);
+    let mut b = FnBuilder::entry("height", Type::Float);
     let u = b.u();
     let v = b.v();
     let f = b.mul(u, v);
     let height = b.finish(f);
-    let mut g = FnBuilder::new("height_grad", Type::Vec3, &[]);
+    let mut g = FnBuilder::entry("height_grad", Type::Vec3);
     let u = g.u();
     let v = g.v();
     let f = g.mul(u, v);
@@ -371,8 +371,8 @@ fn params_layout_matches_naga_wgsl_layout() {
 #[test]
 fn locals_cannot_take_exported_names() {
     let mut module = minimal_module();
-    let mut b = FnBuilder::new("height", Type::Float, &[]);
-    let mut last = b.f(0.0);
+    let mut b = FnBuilder::entry("height", Type::Float);
+    let mut last = b.float(0.0);
     for name in ["height_grad", "bump_normal__", "params", "height", "Params"] {
         let local = b.local(name, Type::Float);
         let u = b.u();
@@ -397,7 +397,7 @@ fn locals_cannot_take_exported_names() {
 #[test]
 fn names_of_let_bindings_reach_the_wgsl() {
     let mut module = minimal_module();
-    let mut b = FnBuilder::new("height", Type::Float, &[]);
+    let mut b = FnBuilder::entry("height", Type::Float);
     let u = b.u();
     let v = b.v();
     let ripple = b.mul(u, v);
@@ -524,11 +524,15 @@ fn targets_have_names() {
 #[test]
 fn long_flat_expressions_do_not_overflow_the_stack() {
     let mut module = minimal_module();
-    let mut b = FnBuilder::new("height", Type::Float, &[]);
+    let mut b = FnBuilder::entry("height", Type::Float);
     let u = b.u();
     let mut sum = b.v();
     for k in 0..50_000 {
-        let term = if k % 2 == 0 { u } else { b.f(k as f32 * 1e-6) };
+        let term = if k % 2 == 0 {
+            u
+        } else {
+            b.float(k as f32 * 1e-6)
+        };
         sum = b.add(sum, term);
     }
     module.height = b.finish(sum);

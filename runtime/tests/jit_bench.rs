@@ -24,7 +24,7 @@ fn sin_heavy() -> wrinkle_compiler::ir::Module {
         let s = f.call(Builtin::Sin, &[arg]);
         acc = Some(match acc {
             None => s,
-            Some(a) => f.bin(BinaryOp::Add, a, s),
+            Some(a) => f.binary(BinaryOp::Add, a, s),
         });
     }
     module(f.finish(acc.unwrap()), vec![])
@@ -89,7 +89,7 @@ fn sin_throughput() {
             let s = g.call(Builtin::Sin, &[arg]);
             acc = Some(match acc {
                 None => s,
-                Some(a) => g.bin(BinaryOp::Add, a, s),
+                Some(a) => g.binary(BinaryOp::Add, a, s),
             });
         }
         let a = acc.unwrap();
@@ -134,7 +134,7 @@ fn compile_time_per_instruction() {
                 },
                 &[arg],
             );
-            acc = f.bin(BinaryOp::Add, acc, s);
+            acc = f.binary(BinaryOp::Add, acc, s);
         }
         let exprs = f.f.exprs.len();
         let m = module(f.finish(acc), vec![]);

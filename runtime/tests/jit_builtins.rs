@@ -358,7 +358,7 @@ fn check_vector(b: Builtin, width: usize, first: usize) {
     let uh = f.mul(u, half);
     let w0 = f.sub(uh, v);
     let two = f.float(2.0);
-    let neg_u = f.un(wrinkle_compiler::ir::UnaryOp::Neg, u);
+    let neg_u = f.unary(wrinkle_compiler::ir::UnaryOp::Neg, u);
     let quarter = f.float(0.25);
     let vq = f.mul(v, quarter);
     let rows = [[u, v, upv, umv], [v, half, uv, u], [w0, two, neg_u, vq]];

@@ -67,7 +67,7 @@ fn divergent_if_else_stores() {
     let x = f.local("x", Type::Float);
     let u = f.u();
     let v = f.v();
-    let c = f.bin(B::Lt, u, v);
+    let c = f.binary(B::Lt, u, v);
     f.if_else(
         c,
         |f| {
@@ -102,7 +102,7 @@ fn early_return_pattern() {
     f.store(ret, zero);
     let u = f.u();
     let v = f.v();
-    let c1 = f.bin(B::Gt, u, zero);
+    let c1 = f.binary(B::Gt, u, zero);
     f.if_else(
         c1,
         |f| {
@@ -114,16 +114,16 @@ fn early_return_pattern() {
         |_| {},
     );
     let d = f.load(done);
-    let nd = f.un(UnaryOp::Not, d);
+    let nd = f.unary(UnaryOp::Not, d);
     f.if_else(
         nd,
         |f| {
-            let c2 = f.bin(B::Gt, v, zero);
+            let c2 = f.binary(B::Gt, v, zero);
             f.if_else(
                 c2,
                 |f| {
                     let m1 = f.float(-1.0);
-                    let c3 = f.bin(B::Lt, u, m1);
+                    let c3 = f.binary(B::Lt, u, m1);
                     f.if_else(
                         c3,
                         |f| {
@@ -141,7 +141,7 @@ fn early_return_pattern() {
         |_| {},
     );
     let d = f.load(done);
-    let nd = f.un(UnaryOp::Not, d);
+    let nd = f.unary(UnaryOp::Not, d);
     f.if_else(
         nd,
         |f| {
@@ -181,7 +181,7 @@ fn uniform_if_on_params() {
         |f| f.store(x, u),
         |f| {
             let two = f.int(2);
-            let c = f.bin(B::Gt, k, two);
+            let c = f.binary(B::Gt, k, two);
             f.if_else(
                 c,
                 |f| f.store(x, v),
@@ -292,7 +292,7 @@ fn per_lane_loops() {
     f.for_loop(i, a, b, |f| {
         let iv = f.load(i);
         let three = f.int(3);
-        let r = f.bin(B::Mod, iv, three);
+        let r = f.binary(B::Mod, iv, three);
         let fr = f.convert(r, Type::Float);
         let one = f.float(1.0);
         let t = f.add(one, fr);
@@ -341,7 +341,7 @@ fn nested_control_flow() {
     f.store(acc, zero);
     let u = f.u();
     let v = f.v();
-    let c = f.bin(B::Gt, u, zero);
+    let c = f.binary(B::Gt, u, zero);
     f.if_else(
         c,
         |f| {
@@ -368,9 +368,9 @@ fn nested_control_flow() {
                 f.for_loop(j, iv, m, |f| {
                     let jv = f.load(j);
                     let two = f.int(2);
-                    let r = f.bin(B::Mod, jv, two);
+                    let r = f.binary(B::Mod, jv, two);
                     let zi = f.int(0);
-                    let even = f.bin(B::Eq, r, zi);
+                    let even = f.binary(B::Eq, r, zi);
                     f.if_else(
                         even,
                         |f| {
@@ -491,12 +491,12 @@ fn int_operations_exact() {
         let a = f.convert(uu, Type::Int);
         let b = f.convert(vv, Type::Int);
         let r = match name {
-            "add" => f.bin(B::Add, a, b),
-            "sub" => f.bin(B::Sub, a, b),
-            "mul" => f.bin(B::Mul, a, b),
-            "div" => f.bin(B::Div, a, b),
-            "mod" => f.bin(B::Mod, a, b),
-            "neg" => f.un(UnaryOp::Neg, a),
+            "add" => f.binary(B::Add, a, b),
+            "sub" => f.binary(B::Sub, a, b),
+            "mul" => f.binary(B::Mul, a, b),
+            "div" => f.binary(B::Div, a, b),
+            "mod" => f.binary(B::Mod, a, b),
+            "neg" => f.unary(UnaryOp::Neg, a),
             "abs" => f.call(Builtin::Abs, &[a]),
             "sign" => f.call(Builtin::Sign, &[a]),
             "min" => f.call(Builtin::Min, &[a, b]),
@@ -511,46 +511,46 @@ fn int_operations_exact() {
                     .into_iter()
                     .enumerate()
                 {
-                    let c = f.bin(op, a, b);
+                    let c = f.binary(op, a, b);
                     let ci = f.convert(c, Type::Int);
                     let w = f.int(1 << k);
-                    let t = f.bin(B::Mul, ci, w);
-                    total = f.bin(B::Add, total, t);
+                    let t = f.binary(B::Mul, ci, w);
+                    total = f.binary(B::Add, total, t);
                 }
                 total
             }
             "bool" => {
                 let z = f.int(0);
-                let x = f.bin(B::Gt, a, z);
-                let y = f.bin(B::Gt, b, z);
-                let nx = f.un(UnaryOp::Not, x);
+                let x = f.binary(B::Gt, a, z);
+                let y = f.binary(B::Gt, b, z);
+                let nx = f.unary(UnaryOp::Not, x);
                 let results = [
-                    f.bin(B::And, x, y),
-                    f.bin(B::Or, x, y),
+                    f.binary(B::And, x, y),
+                    f.binary(B::Or, x, y),
                     nx,
-                    f.bin(B::Eq, x, y),
-                    f.bin(B::Ne, x, y),
+                    f.binary(B::Eq, x, y),
+                    f.binary(B::Ne, x, y),
                 ];
                 let mut total = f.int(0);
                 for (k, c) in results.into_iter().enumerate() {
                     let ci = f.convert(c, Type::Int);
                     let w = f.int(1 << k);
-                    let t = f.bin(B::Mul, ci, w);
-                    total = f.bin(B::Add, total, t);
+                    let t = f.binary(B::Mul, ci, w);
+                    total = f.binary(B::Add, total, t);
                 }
                 total
             }
             "select" => {
-                let c = f.bin(B::Gt, a, b);
+                let c = f.binary(B::Gt, a, b);
                 let three = f.int(3);
-                let b3 = f.bin(B::Mul, b, three);
+                let b3 = f.binary(B::Mul, b, three);
                 f.select(c, a, b3)
             }
             _ => unreachable!(),
         };
         let k = f.int(65536);
-        let hi = f.bin(B::Div, r, k);
-        let lo = f.bin(B::Mod, r, k);
+        let hi = f.binary(B::Div, r, k);
+        let lo = f.binary(B::Mod, r, k);
         let hif = f.convert(hi, Type::Float);
         let lof = f.convert(lo, Type::Float);
         let zero = f.float(0.0);
@@ -584,11 +584,11 @@ fn conversions() {
     let v = f.v();
     let i = f.convert(u, Type::Int);
     let k = f.int(1000);
-    let hi = f.bin(B::Div, i, k);
-    let lo = f.bin(B::Mod, i, k);
+    let hi = f.binary(B::Div, i, k);
+    let lo = f.binary(B::Mod, i, k);
     let hif = f.convert(hi, Type::Float);
     let lof = f.convert(lo, Type::Float);
-    let c = f.bin(B::Lt, u, v);
+    let c = f.binary(B::Lt, u, v);
     let ci = f.convert(c, Type::Int);
     let cf = f.convert(c, Type::Float);
     let cif = f.convert(ci, Type::Float);
@@ -652,16 +652,16 @@ fn float_operations() {
         let a = f.u();
         let b = f.v();
         let r = match name {
-            "mod" => f.bin(B::Mod, a, b),
-            "div" => f.bin(B::Div, a, b),
-            "neg" => f.un(UnaryOp::Neg, a),
+            "mod" => f.binary(B::Mod, a, b),
+            "div" => f.binary(B::Div, a, b),
+            "neg" => f.unary(UnaryOp::Neg, a),
             "cmp" => {
                 let mut total = f.float(0.0);
                 for (k, op) in [B::Lt, B::Le, B::Gt, B::Ge, B::Eq, B::Ne]
                     .into_iter()
                     .enumerate()
                 {
-                    let c = f.bin(op, a, b);
+                    let c = f.binary(op, a, b);
                     let cf = f.convert(c, Type::Float);
                     let w = f.float((1 << k) as f32);
                     let t = f.mul(cf, w);
@@ -673,15 +673,15 @@ fn float_operations() {
                 // On vec2 to exercise per-component select.
                 let va = f.compose(&[a, b]);
                 let vb = f.compose(&[b, a]);
-                let c = f.bin(B::Gt, a, b);
+                let c = f.binary(B::Gt, a, b);
                 let d = f.sub(va, vb);
                 let p = f.mul(va, vb);
                 let s = f.select(c, d, p);
                 f.extract(s, 0)
             }
             "ne_nan" => {
-                let x = f.bin(B::Div, a, b);
-                let c = f.bin(B::Ne, x, x);
+                let x = f.binary(B::Div, a, b);
+                let c = f.binary(B::Ne, x, x);
                 f.convert(c, Type::Float)
             }
             _ => unreachable!(),

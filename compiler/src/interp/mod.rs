@@ -23,8 +23,6 @@
 mod slot;
 mod tape;
 #[cfg(test)]
-pub(crate) mod testing;
-#[cfg(test)]
 mod tests;
 
 use std::fmt;

@@ -4,8 +4,8 @@
 
 use std::f32::consts::{E, FRAC_PI_2, FRAC_PI_4, PI};
 
-use super::testing::FnBuilder;
 use super::*;
+use crate::ir::build::FnBuilder;
 use crate::ir::{ExprId, Literal, Local, Span, Stmt};
 use crate::numeric;
 
@@ -608,7 +608,7 @@ fn branchy() -> Function {
         |fb| {
             let two = fb.float(2.0);
             let d = fb.binary(BinaryOp::Mul, u, two);
-            fb.name(d, "doubled");
+            fb.named(d, "doubled");
             fb.store(x, d);
         },
         |fb| {

@@ -18,6 +18,7 @@
 //!   scalars and vectors.
 //! - Vectors are of `float` only; `Compose` takes scalar float components.
 
+pub mod build;
 pub mod print;
 
 use std::fmt;

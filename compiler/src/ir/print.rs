@@ -288,7 +288,7 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
     use super::*;
-    use crate::interp::testing::FnBuilder;
+    use crate::ir::build::FnBuilder;
     use crate::ir::{Builtin, ExprId, Span, Type};
 
     fn sample() -> Function {
@@ -297,11 +297,11 @@ mod tests {
         let i = fb.local("i", Type::Int);
         let u = fb.arg(0);
         let v = fb.arg(1);
-        fb.name(v, "vv");
+        fb.named(v, "vv");
         let amp = fb.push(ExprKind::Param(1), Type::Vec3);
         let p = fb.compose(&[u, v]);
         let d = fb.builtin(Builtin::Length, &[p], Type::Float);
-        fb.name(d, "d");
+        fb.named(d, "d");
         let tenth = fb.float(0.1);
         let tiny = fb.float(-1e-8);
         let big = fb.float(f32::MAX);

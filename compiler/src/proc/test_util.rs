@@ -1,175 +1,45 @@
-//! Test helpers for the IR passes: a small IR builder, a reference evaluator
+//! Test helpers for the IR passes: the shared IR builder with a few extras, a reference evaluator
 //! in f64 (so finite differences are accurate to ~1e-10 and derivative checks
 //! test the math, not f32 rounding), and a structural checker of the IR rules
 //! (single evaluation, operands first and in scope, operand types).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, dead_code)]
 
+pub use crate::ir::build::FnBuilder;
 use crate::ir::{
-    BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Local, LocalId, Span,
-    Stmt, Type, UnaryOp,
+    BinaryOp, Block, Builtin, Expr, ExprId, ExprKind, Function, Literal, Stmt, Type, UnaryOp,
 };
 use crate::numeric;
 use crate::proc::operands;
 
-/// Builds a flattened `height(u, v) -> float` statement by statement.
-pub struct IrBuilder {
-    pub f: Function,
-    stack: Vec<Block>,
-}
+/// The builder of the pass tests: `height(u, v)`, returning whatever type
+/// its result has (fixed by [`IrBuilderExt::finish_height`]).
+pub type IrBuilder = FnBuilder;
 
-impl Default for IrBuilder {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl IrBuilder {
-    pub fn new() -> Self {
-        IrBuilder {
-            f: Function {
-                name: "height".into(),
-                args: vec![("u".into(), Type::Float), ("v".into(), Type::Float)],
-                locals: Vec::new(),
-                exprs: Vec::new(),
-                body: Vec::new(),
-                result: ExprId(0),
-                ret_ty: Type::Float,
-                span: Span::default(),
-            },
-            stack: vec![Vec::new()],
-        }
-    }
-
-    pub fn push(&mut self, kind: ExprKind, ty: Type) -> ExprId {
-        let id = ExprId(self.f.exprs.len() as u32);
-        self.f.exprs.push(Expr {
-            kind,
-            ty,
-            span: Span::new(id.index(), id.index() + 1),
-            name: None,
-        });
-        self.stack.last_mut().unwrap().push(Stmt::Eval(id));
-        id
-    }
-
-    pub fn named(&mut self, id: ExprId, name: &str) -> ExprId {
-        self.f.exprs[id.index()].name = Some(name.into());
-        id
-    }
-
-    pub fn ty(&self, id: ExprId) -> Type {
-        self.f.exprs[id.index()].ty
-    }
-
-    pub fn u(&mut self) -> ExprId {
-        self.push(ExprKind::Arg(0), Type::Float)
-    }
-
-    pub fn v(&mut self) -> ExprId {
-        self.push(ExprKind::Arg(1), Type::Float)
-    }
-
-    pub fn lit(&mut self, x: f32) -> ExprId {
-        self.push(ExprKind::Literal(Literal::Float(x)), Type::Float)
-    }
-
-    pub fn int(&mut self, i: i32) -> ExprId {
-        self.push(ExprKind::Literal(Literal::Int(i)), Type::Int)
-    }
-
-    pub fn boolean(&mut self, b: bool) -> ExprId {
-        self.push(ExprKind::Literal(Literal::Bool(b)), Type::Bool)
-    }
-
-    pub fn param(&mut self, n: u32, ty: Type) -> ExprId {
-        self.push(ExprKind::Param(n), ty)
-    }
-
-    pub fn bin(&mut self, op: BinaryOp, a: ExprId, b: ExprId) -> ExprId {
-        let ty = if op.is_comparison() {
-            Type::Bool
-        } else {
-            self.ty(a)
-        };
-        self.push(ExprKind::Binary(op, a, b), ty)
-    }
-
-    pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        self.bin(BinaryOp::Add, a, b)
-    }
-
-    pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        self.bin(BinaryOp::Sub, a, b)
-    }
-
-    pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        self.bin(BinaryOp::Mul, a, b)
-    }
-
-    pub fn div(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        self.bin(BinaryOp::Div, a, b)
-    }
-
-    pub fn neg(&mut self, a: ExprId) -> ExprId {
-        let ty = self.ty(a);
-        self.push(ExprKind::Unary(UnaryOp::Neg, a), ty)
-    }
-
+/// Helpers the pass tests build with, on top of the shared builder.
+pub trait IrBuilderExt {
+    /// A builder for `height(u, v) -> float`.
+    fn height() -> Self;
     /// `k * x + c` for scalars, from literals.
-    pub fn affine(&mut self, x: ExprId, k: f32, c: f32) -> ExprId {
-        let k = self.lit(k);
-        let c = self.lit(c);
+    fn affine(&mut self, x: ExprId, k: f32, c: f32) -> ExprId;
+    /// Sum of the components of a vector weighted 1, 2, 3, 4 (a float stays).
+    fn weighted_sum(&mut self, v: ExprId) -> ExprId;
+    /// The function, its return type that of `result`.
+    fn finish_height(self, result: ExprId) -> Function;
+}
+
+impl IrBuilderExt for FnBuilder {
+    fn height() -> Self {
+        FnBuilder::entry("height", Type::Float)
+    }
+
+    fn affine(&mut self, x: ExprId, k: f32, c: f32) -> ExprId {
+        let k = self.float(k);
+        let c = self.float(c);
         let kx = self.mul(k, x);
         self.add(kx, c)
     }
 
-    pub fn call(&mut self, b: Builtin, args: &[ExprId]) -> ExprId {
-        let ty = match b {
-            Builtin::Dot | Builtin::Length | Builtin::Distance | Builtin::Hash => Type::Float,
-            Builtin::Hash2 => Type::Vec2,
-            Builtin::Hash3 => Type::Vec3,
-            Builtin::Step | Builtin::Smoothstep => self.ty(*args.last().unwrap()),
-            _ => self.ty(args[0]),
-        };
-        self.push(ExprKind::Builtin(b, args.to_vec()), ty)
-    }
-
-    pub fn splat(&mut self, s: ExprId, ty: Type) -> ExprId {
-        self.push(ExprKind::Splat(s), ty)
-    }
-
-    pub fn compose(&mut self, parts: &[ExprId]) -> ExprId {
-        let ty = Type::float_of_width(parts.len()).unwrap();
-        self.push(ExprKind::Compose(parts.to_vec()), ty)
-    }
-
-    pub fn extract(&mut self, v: ExprId, k: u8) -> ExprId {
-        self.push(ExprKind::Extract(v, k), Type::Float)
-    }
-
-    pub fn swizzle(&mut self, v: ExprId, idx: &[u8]) -> ExprId {
-        let ty = Type::float_of_width(idx.len()).unwrap();
-        self.push(ExprKind::Swizzle(v, idx.to_vec()), ty)
-    }
-
-    pub fn select(&mut self, cond: ExprId, a: ExprId, b: ExprId) -> ExprId {
-        let ty = self.ty(a);
-        self.push(
-            ExprKind::Select {
-                cond,
-                accept: a,
-                reject: b,
-            },
-            ty,
-        )
-    }
-
-    pub fn convert(&mut self, x: ExprId, ty: Type) -> ExprId {
-        self.push(ExprKind::Convert(x), ty)
-    }
-
-    /// Sum of the components of a vector weighted 1, 2, 3, 4 (a float stays).
-    pub fn weighted_sum(&mut self, v: ExprId) -> ExprId {
+    fn weighted_sum(&mut self, v: ExprId) -> ExprId {
         let ty = self.ty(v);
         if !ty.is_vector() {
             return v;
@@ -177,119 +47,57 @@ impl IrBuilder {
         let mut total = self.extract(v, 0);
         for k in 1..ty.width() {
             let c = self.extract(v, k as u8);
-            let w = self.lit((k + 1) as f32);
+            let w = self.float((k + 1) as f32);
             let wc = self.mul(w, c);
             total = self.add(total, wc);
         }
         total
     }
 
-    pub fn local(&mut self, name: &str, ty: Type) -> LocalId {
-        let id = LocalId(self.f.locals.len() as u32);
-        self.f.locals.push(Local {
-            name: name.into(),
-            ty,
-            span: Span::default(),
-        });
-        id
-    }
-
-    pub fn store(&mut self, local: LocalId, value: ExprId) {
-        self.stack
-            .last_mut()
-            .unwrap()
-            .push(Stmt::Store { local, value });
-    }
-
-    pub fn load(&mut self, local: LocalId) -> ExprId {
-        let ty = self.f.locals[local.index()].ty;
-        self.push(ExprKind::Load(local), ty)
-    }
-
-    pub fn if_else(
-        &mut self,
-        cond: ExprId,
-        accept: impl FnOnce(&mut Self),
-        reject: impl FnOnce(&mut Self),
-    ) {
-        self.stack.push(Vec::new());
-        accept(self);
-        let a = self.stack.pop().unwrap();
-        self.stack.push(Vec::new());
-        reject(self);
-        let r = self.stack.pop().unwrap();
-        self.stack.last_mut().unwrap().push(Stmt::If {
-            cond,
-            accept: a,
-            reject: r,
-            span: Span::default(),
-        });
-    }
-
-    pub fn for_loop(
-        &mut self,
-        counter: LocalId,
-        start: ExprId,
-        end: ExprId,
-        body: impl FnOnce(&mut Self),
-    ) {
-        self.stack.push(Vec::new());
-        body(self);
-        let b = self.stack.pop().unwrap();
-        self.stack.last_mut().unwrap().push(Stmt::Loop {
-            counter,
-            start,
-            end,
-            body: b,
-            span: Span::default(),
-        });
-    }
-
-    pub fn finish(mut self, result: ExprId) -> Function {
-        assert_eq!(self.stack.len(), 1, "unclosed block");
-        self.f.body = self.stack.pop().unwrap();
-        self.f.result = result;
-        self.f.ret_ty = self.f.exprs[result.index()].ty;
-        self.f
+    fn finish_height(self, result: ExprId) -> Function {
+        let ty = self.ty(result);
+        let mut f = self.finish(result);
+        f.ret_ty = ty;
+        f
     }
 }
 
 /// `amp · sin(d·freq) · exp(-3d)` with `d = length(vec2(u, v) - 0.5)`.
 pub fn ripples() -> Function {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let freq = b.param(0, Type::Float);
     let amp = b.param(1, Type::Float);
     let p = b.compose(&[u, v]);
-    let half = b.lit(0.5);
+    let half = b.float(0.5);
     let h = b.splat(half, Type::Vec2);
     let q = b.sub(p, h);
     let d = b.call(Builtin::Length, &[q]);
     b.named(d, "d");
     let df = b.mul(d, freq);
     let s = b.call(Builtin::Sin, &[df]);
-    let m3 = b.lit(-3.0);
+    let m3 = b.float(-3.0);
     let e = b.mul(m3, d);
     let x = b.call(Builtin::Exp, &[e]);
     let ring = b.mul(s, x);
     let r = b.mul(amp, ring);
-    b.finish(r)
+    b.finish_height(r)
 }
 
 /// Value noise summed over octaves in a loop, with locals, hashes, floor,
 /// fract, the smooth polynomial and nested mixes (the prelude's shape).
 pub fn value_fbm() -> Function {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let counter = b.local("octave", Type::Int);
     let total = b.local("total", Type::Float);
     let scale = b.local("scale", Type::Float);
     let amp = b.local("amp", Type::Float);
-    let zero = b.lit(0.0);
-    let one = b.lit(1.0);
-    let four = b.lit(4.0);
+    let zero = b.float(0.0);
+    let one = b.float(1.0);
+    let four = b.float(4.0);
     b.store(total, zero);
     b.store(scale, four);
     b.store(amp, one);
@@ -302,8 +110,8 @@ pub fn value_fbm() -> Function {
         let p = b.mul(uv, sv);
         let cell = b.call(Builtin::Floor, &[p]);
         let f = b.call(Builtin::Fract, &[p]);
-        let three = b.lit(3.0);
-        let two = b.lit(2.0);
+        let three = b.float(3.0);
+        let two = b.float(2.0);
         let three_v = b.splat(three, Type::Vec2);
         let two_v = b.splat(two, Type::Vec2);
         let ff = b.mul(f, f);
@@ -311,8 +119,8 @@ pub fn value_fbm() -> Function {
         let k = b.sub(three_v, tf);
         let w = b.mul(ff, k);
         let corner = |b: &mut IrBuilder, dx: f32, dy: f32| {
-            let dx = b.lit(dx);
-            let dy = b.lit(dy);
+            let dx = b.float(dx);
+            let dy = b.float(dy);
             let o = b.compose(&[dx, dy]);
             let c = b.add(cell, o);
             b.call(Builtin::Hash, &[c])
@@ -331,15 +139,15 @@ pub fn value_fbm() -> Function {
         let contribution = b.mul(am, n);
         let t2 = b.add(t, contribution);
         b.store(total, t2);
-        let half = b.lit(0.5);
+        let half = b.float(0.5);
         let am2 = b.mul(am, half);
         b.store(amp, am2);
-        let two = b.lit(2.0);
+        let two = b.float(2.0);
         let s2 = b.mul(s, two);
         b.store(scale, s2);
     });
     let r = b.load(total);
-    b.finish(r)
+    b.finish_height(r)
 }
 
 /// A value of the f64 reference evaluator.

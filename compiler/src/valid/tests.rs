@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use super::*;
-use crate::interp::testing::FnBuilder;
+use crate::ir::build::FnBuilder;
 use crate::ir::{ConstValue, Literal, Span};
 
 /// Uses every expression kind and statement form, validly.
@@ -18,7 +18,7 @@ fn valid_function() -> Function {
     let halves = fb.push(ExprKind::Splat(half), Type::Vec2);
     let d = fb.binary(BinaryOp::Sub, p, halves);
     let len = fb.builtin(Builtin::Length, &[d], Type::Float);
-    fb.name(len, "d");
+    fb.named(len, "d");
     let yx = fb.push(ExprKind::Swizzle(p, vec![1, 0]), Type::Vec2);
     let y = fb.push(ExprKind::Extract(yx, 0), Type::Float);
     let s = fb.binary(BinaryOp::Mul, len, freq);

@@ -50,25 +50,25 @@ impl WavesParams {
 /// `height_grad` returns `(F, F_u, F_v)` by the chain rule.
 fn waves_function(name: &str, params: &[Param], gradient: bool) -> wrinkle_compiler::ir::Function {
     let ret_ty = if gradient { Type::Vec3 } else { Type::Float };
-    let mut b = FnBuilder::new(name, ret_ty, params);
+    let mut b = FnBuilder::entry(name, ret_ty).with_params(params);
     let f = b.local("f", Type::Float);
     let fu = b.local("fu", Type::Float);
     let fv = b.local("fv", Type::Float);
-    let zero = b.f(0.0);
+    let zero = b.float(0.0);
     for local in [f, fu, fv] {
         b.store(local, zero);
     }
     let u = b.u();
     let v = b.v();
-    let center = b.param(3);
+    let center = b.declared_param(3);
     let cx = b.extract(center, 0);
     let cy = b.extract(center, 1);
     let px = b.sub(u, cx);
     let px = b.named(px, "px");
     let py = b.sub(v, cy);
-    let start = b.i(0);
-    let octaves = b.param(2);
-    b.for_("k", start, octaves, |b, k| {
+    let start = b.int(0);
+    let octaves = b.declared_param(2);
+    b.for_range("k", start, octaves, |b, k| {
         let k_int = b.load(k);
         let kf = b.convert(k_int, Type::Float);
         let c = b.call(Builtin::Cos, &[kf]);
@@ -76,21 +76,21 @@ fn waves_function(name: &str, params: &[Param], gradient: bool) -> wrinkle_compi
         let pc = b.mul(px, c);
         let ps = b.mul(py, s);
         let proj = b.add(pc, ps);
-        let freq = b.param(1);
+        let freq = b.declared_param(1);
         let scaled = b.mul(freq, proj);
         let phase = b.add(scaled, kf);
         let phase = b.named(phase, "phase");
-        let amp = b.param(0);
-        let one = b.f(1.0);
+        let amp = b.declared_param(0);
+        let one = b.float(1.0);
         let k1 = b.add(kf, one);
-        let weight = b.bin(BinaryOp::Div, amp, k1);
+        let weight = b.binary(BinaryOp::Div, amp, k1);
         let w = b.local("w", Type::Float);
         b.store(w, weight);
-        let two = b.i(2);
-        let parity = b.bin(BinaryOp::Mod, k_int, two);
-        let one_i = b.i(1);
-        let odd = b.bin(BinaryOp::Eq, parity, one_i);
-        b.if_(
+        let two = b.int(2);
+        let parity = b.binary(BinaryOp::Mod, k_int, two);
+        let one_i = b.int(1);
+        let odd = b.binary(BinaryOp::Eq, parity, one_i);
+        b.if_else(
             odd,
             |b| {
                 let current = b.load(w);
@@ -130,25 +130,25 @@ fn waves_function(name: &str, params: &[Param], gradient: bool) -> wrinkle_compi
 
 /// `albedo = tint * (0.5 + 0.5 * hash3(vec3(8p, 1.5)))`.
 fn waves_albedo(params: &[Param]) -> wrinkle_compiler::ir::Function {
-    let mut b = FnBuilder::new("albedo", Type::Vec3, params);
+    let mut b = FnBuilder::entry("albedo", Type::Vec3).with_params(params);
     let u = b.u();
     let v = b.v();
-    let center = b.param(3);
+    let center = b.declared_param(3);
     let cx = b.extract(center, 0);
     let cy = b.extract(center, 1);
     let px = b.sub(u, cx);
     let py = b.sub(v, cy);
-    let eight = b.f(8.0);
+    let eight = b.float(8.0);
     let x = b.mul(px, eight);
     let y = b.mul(py, eight);
-    let z = b.f(1.5);
+    let z = b.float(1.5);
     let point = b.compose(&[x, y, z]);
     let noise = b.call(Builtin::Hash3, &[point]);
-    let half = b.f(0.5);
+    let half = b.float(0.5);
     let halves = b.splat(half, Type::Vec3);
     let scaled = b.mul(halves, noise);
     let shade = b.add(halves, scaled);
-    let tint = b.param(4);
+    let tint = b.declared_param(4);
     let rgb = b.mul(tint, shade);
     b.finish(rgb)
 }
@@ -239,14 +239,14 @@ fn probe_module(
     grad: impl FnOnce(&mut FnBuilder) -> [ExprId; 3],
     albedo: impl FnOnce(&mut FnBuilder) -> [ExprId; 3],
 ) -> Module {
-    let mut b = FnBuilder::new("height", Type::Float, &[]);
+    let mut b = FnBuilder::entry("height", Type::Float);
     let h = height(&mut b);
     let height = b.finish(h);
-    let mut b = FnBuilder::new("height_grad", Type::Vec3, &[]);
+    let mut b = FnBuilder::entry("height_grad", Type::Vec3);
     let g = grad(&mut b);
     let g = b.compose(&g);
     let height_grad = b.finish(g);
-    let mut b = FnBuilder::new("albedo", Type::Vec3, &[]);
+    let mut b = FnBuilder::entry("albedo", Type::Vec3);
     let a = albedo(&mut b);
     let a = b.compose(&a);
     let albedo = b.finish(a);
@@ -265,14 +265,14 @@ fn counting_loop(b: &mut FnBuilder) -> [ExprId; 3] {
     let count = b.local("count", Type::Int);
     let sum = b.local("sum", Type::Int);
     let last = b.local("last", Type::Int);
-    let zero = b.i(0);
+    let zero = b.int(0);
     for local in [count, sum, last] {
         b.store(local, zero);
     }
-    b.for_("i", start, end, |b, i| {
+    b.for_range("i", start, end, |b, i| {
         let i = b.load(i);
         let current = b.load(count);
-        let one = b.i(1);
+        let one = b.int(1);
         let next = b.add(current, one);
         b.store(count, next);
         let partial = b.load(sum);
@@ -304,16 +304,16 @@ pub fn semantic_probes() -> Vec<Probe> {
             module: probe_module(
                 |b| {
                     let (a, c) = ints(b);
-                    let q = b.bin(BinaryOp::Div, a, c);
+                    let q = b.binary(BinaryOp::Div, a, c);
                     as_float(b, q)
                 },
                 |b| {
                     let (a, c) = ints(b);
-                    let r = b.bin(BinaryOp::Mod, a, c);
+                    let r = b.binary(BinaryOp::Mod, a, c);
                     let r = as_float(b, r);
                     let u = b.u();
                     let v = b.v();
-                    let m = b.bin(BinaryOp::Mod, u, v);
+                    let m = b.binary(BinaryOp::Mod, u, v);
                     let round = b.call(Builtin::Round, &[u]);
                     [r, m, round]
                 },
@@ -474,21 +474,21 @@ pub fn semantic_probes() -> Vec<Probe> {
                 |b| {
                     let (a, _) = ints(b);
                     let n = b.local("n", Type::Int);
-                    let zero = b.i(0);
+                    let zero = b.int(0);
                     b.store(n, zero);
-                    let three = b.i(3);
-                    b.for_("i", zero, three, |b, i| {
+                    let three = b.int(3);
+                    b.for_range("i", zero, three, |b, i| {
                         let start = b.load(i);
-                        b.for_("j", start, a, |b, _| {
+                        b.for_range("j", start, a, |b, _| {
                             let current = b.load(n);
-                            let one = b.i(1);
+                            let one = b.int(1);
                             let next = b.add(current, one);
                             b.store(n, next);
                         });
                     });
                     let n = b.load(n);
                     let n = as_float(b, n);
-                    let zero = b.f(0.0);
+                    let zero = b.float(0.0);
                     [n, zero, zero]
                 },
             ),

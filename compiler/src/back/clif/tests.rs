@@ -10,7 +10,7 @@ use cranelift_codegen::verify_function;
 
 use super::uniform::Uniformity;
 use super::{Features, kernel_signature, translate_function};
-use crate::interp::testing::FnBuilder;
+use crate::ir::build::FnBuilder;
 use crate::ir::{
     BinaryOp, Builtin, ConstValue, ExprId, ExprKind, Function, Param, Span, Type, UnaryOp,
 };

@@ -9,7 +9,7 @@ use crate::interp::{Interpreter, Value};
 use crate::ir::{BinaryOp as B, Builtin, ConstValue, ExprKind, Function, ParamValues, Type};
 use crate::proc::opt::{op_count, optimize};
 use crate::proc::run_pipeline;
-use crate::proc::test_util::{IrBuilder, Val, check_ir, eval64, ripples, value_fbm};
+use crate::proc::test_util::{IrBuilder, IrBuilderExt, Val, check_ir, eval64, ripples, value_fbm};
 use crate::valid::validate_function;
 use proptest::prelude::*;
 
@@ -156,12 +156,12 @@ fn operand(b: &mut IrBuilder, u: ExprId, v: ExprId, width: usize, seed: usize) -
         let cv = -0.6 + 0.41 * (s % 4.0);
         let c = 0.23 * (s % 3.0) - 0.2;
         let pu = b.affine(u, cu, c);
-        let kv = b.lit(cv);
+        let kv = b.float(cv);
         let pv = b.mul(kv, v);
         let mut p = b.add(pu, pv);
         if seed % 2 == 1 {
             let uv = b.mul(u, v);
-            let half = b.lit(0.5);
+            let half = b.float(0.5);
             let t = b.mul(half, uv);
             p = b.add(p, t);
         }
@@ -184,7 +184,7 @@ fn scaled_operand(
     k: f32,
 ) -> ExprId {
     let x = operand(b, u, v, width, seed);
-    let k = b.lit(k);
+    let k = b.float(k);
     let k = if width == 1 {
         k
     } else {
@@ -199,7 +199,7 @@ fn vec_ty(width: usize) -> Type {
 
 /// A constant of `width` components.
 fn constant(b: &mut IrBuilder, x: f32, width: usize) -> ExprId {
-    let l = b.lit(x);
+    let l = b.float(x);
     if width == 1 {
         l
     } else {
@@ -210,7 +210,7 @@ fn constant(b: &mut IrBuilder, x: f32, width: usize) -> ExprId {
 /// `height` applying `builtin` to operands of `width` components, reduced to
 /// a float; None where the builtin does not take that width.
 fn builtin_case(builtin: Builtin, width: usize, variant: usize) -> Option<Function> {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let x = |b: &mut IrBuilder, seed| operand(b, u, v, width, seed);
@@ -332,7 +332,7 @@ fn builtin_case(builtin: Builtin, width: usize, variant: usize) -> Option<Functi
         }
     };
     let result = b.weighted_sum(result);
-    Some(b.finish(result))
+    Some(b.finish_height(result))
 }
 
 /// How many variants `builtin_case` has for a builtin.
@@ -372,7 +372,7 @@ fn every_builtin_matches_finite_differences() {
 
 /// `height` = op applied to operands of `width`, reduced to a float.
 fn binary_case(op: B, width: usize, constant_rhs: bool) -> Function {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let a = operand(&mut b, u, v, width, 1);
@@ -384,9 +384,9 @@ fn binary_case(op: B, width: usize, constant_rhs: bool) -> Function {
         let k = constant(&mut b, 1.5, width);
         b.add(c, k)
     };
-    let r = b.bin(op, a, c);
+    let r = b.binary(op, a, c);
     let r = b.weighted_sum(r);
-    b.finish(r)
+    b.finish_height(r)
 }
 
 #[test]
@@ -409,7 +409,7 @@ fn arithmetic_matches_finite_differences() {
 #[test]
 fn vector_plumbing_matches_finite_differences() {
     // neg, splat, compose, extract, swizzle, select, convert in one function.
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let p = operand(&mut b, u, v, 3, 1);
@@ -419,7 +419,7 @@ fn vector_plumbing_matches_finite_differences() {
     let sp = b.splat(s, Type::Vec4);
     let w = b.mul(sw, sp);
     let e = b.extract(w, 3);
-    let c = b.bin(B::Lt, u, v);
+    let c = b.binary(B::Lt, u, v);
     let x0 = b.extract(p, 0);
     let chosen = b.select(c, e, x0);
     let cell = b.convert(u, Type::Int);
@@ -427,7 +427,7 @@ fn vector_plumbing_matches_finite_differences() {
     let sum = b.add(chosen, back);
     let w2 = b.weighted_sum(w);
     let r = b.add(sum, w2);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     assert!(check_gradient(&f, &grid()) > 200);
 }
 
@@ -456,43 +456,45 @@ fn assert_closed_form(f: &Function, expected: impl Fn(f64, f64) -> [f64; 3]) {
 #[test]
 fn closed_forms() {
     // sin(u)·v
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let s = b.call(Builtin::Sin, &[u]);
     let r = b.mul(s, v);
-    assert_closed_form(&b.finish(r), |u, v| [u.sin() * v, u.cos() * v, u.sin()]);
+    assert_closed_form(&b.finish_height(r), |u, v| {
+        [u.sin() * v, u.cos() * v, u.sin()]
+    });
 
     // length(vec2(u, v))
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let p = b.compose(&[u, v]);
     let r = b.call(Builtin::Length, &[p]);
-    assert_closed_form(&b.finish(r), |u, v| {
+    assert_closed_form(&b.finish_height(r), |u, v| {
         let r = u.hypot(v);
         [r, u / r, v / r]
     });
 
     // atan2(v, u)
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let r = b.call(Builtin::Atan2, &[v, u]);
-    assert_closed_form(&b.finish(r), |u, v| {
+    assert_closed_form(&b.finish_height(r), |u, v| {
         let r2 = u * u + v * v;
         [v.atan2(u), -v / r2, u / r2]
     });
 
     // pow(u, 3)·exp(v)
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
-    let three = b.lit(3.0);
+    let three = b.float(3.0);
     let p = b.call(Builtin::Pow, &[u, three]);
     let e = b.call(Builtin::Exp, &[v]);
     let r = b.mul(p, e);
-    assert_closed_form(&b.finish(r), |u, v| {
+    assert_closed_form(&b.finish_height(r), |u, v| {
         [
             u.powi(3) * v.exp(),
             3.0 * u * u * v.exp(),
@@ -501,12 +503,12 @@ fn closed_forms() {
     });
 
     // smoothstep(0, 1, u)
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
-    let zero = b.lit(0.0);
-    let one = b.lit(1.0);
+    let zero = b.float(0.0);
+    let one = b.float(1.0);
     let r = b.call(Builtin::Smoothstep, &[zero, one, u]);
-    assert_closed_form(&b.finish(r), |u, _| {
+    assert_closed_form(&b.finish_height(r), |u, _| {
         let t = u.clamp(0.0, 1.0);
         let d = if u > 0.0 && u < 1.0 {
             6.0 * u * (1.0 - u)
@@ -517,13 +519,13 @@ fn closed_forms() {
     });
 
     // normalize(vec2(u, v)).x = u / r
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let p = b.compose(&[u, v]);
     let n = b.call(Builtin::Normalize, &[p]);
     let r = b.extract(n, 0);
-    assert_closed_form(&b.finish(r), |u, v| {
+    assert_closed_form(&b.finish_height(r), |u, v| {
         let r = u.hypot(v);
         [u / r, v * v / (r * r * r), -u * v / (r * r * r)]
     });
@@ -543,10 +545,10 @@ fn tangents_at(f: &Function, u: f64, v: f64) -> Vec<[f64; 2]> {
 }
 
 fn unary_fn(builtin: Builtin) -> Function {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let r = b.call(builtin, &[u]);
-    b.finish(r)
+    b.finish_height(r)
 }
 
 /// Exact tangents at a point, in f64 and through the f32 interpreter.
@@ -604,7 +606,7 @@ fn kinks_and_poles_give_zero_tangents() {
     );
 
     let vec2_fn = |builtin: Builtin, component: Option<u8>| {
-        let mut b = IrBuilder::new();
+        let mut b = IrBuilder::height();
         let u = b.u();
         let v = b.v();
         let p = b.compose(&[u, v]);
@@ -613,7 +615,7 @@ fn kinks_and_poles_give_zero_tangents() {
             Some(k) => b.extract(r, k),
             None => r,
         };
-        b.finish(r)
+        b.finish_height(r)
     };
     assert_tangents(
         &vec2_fn(Builtin::Length, None),
@@ -638,15 +640,15 @@ fn kinks_and_poles_give_zero_tangents() {
     );
 
     let two_arg = |build: &dyn Fn(&mut IrBuilder, ExprId, ExprId) -> ExprId| {
-        let mut b = IrBuilder::new();
+        let mut b = IrBuilder::height();
         let u = b.u();
         let v = b.v();
         let r = build(&mut b, u, v);
-        b.finish(r)
+        b.finish_height(r)
     };
     let pow_const = |p: f32| {
         two_arg(&|b, u, _| {
-            let p = b.lit(p);
+            let p = b.float(p);
             b.call(Builtin::Pow, &[u, p])
         })
     };
@@ -668,17 +670,17 @@ fn kinks_and_poles_give_zero_tangents() {
     assert_tangents(&atan2, 0.0, 0.0, [0.0, 0.0], "atan2(0, 0)");
     let distance = two_arg(&|b, u, v| {
         let p = b.compose(&[u, v]);
-        let zero = b.lit(0.0);
+        let zero = b.float(0.0);
         let o = b.splat(zero, Type::Vec2);
         b.call(Builtin::Distance, &[p, o])
     });
     assert_tangents(&distance, 0.0, 0.0, [0.0, 0.0], "distance(p, p)");
     let division = two_arg(&|b, u, v| b.div(u, v));
     assert_tangents(&division, 1.0, 0.0, [0.0, 0.0], "u / 0");
-    let modulo = two_arg(&|b, u, v| b.bin(B::Mod, u, v));
+    let modulo = two_arg(&|b, u, v| b.binary(B::Mod, u, v));
     assert_tangents(&modulo, 1.0, 0.0, [0.0, 0.0], "u % 0");
     let flat_smoothstep = two_arg(&|b, u, _| {
-        let e = b.lit(0.5);
+        let e = b.float(0.5);
         b.call(Builtin::Smoothstep, &[e, e, u])
     });
     assert_tangents(
@@ -701,11 +703,11 @@ fn kinks_and_poles_give_zero_tangents() {
 #[test]
 fn selections_take_the_tangent_of_what_they_return() {
     let two_arg = |builtin: Builtin| {
-        let mut b = IrBuilder::new();
+        let mut b = IrBuilder::height();
         let u = b.u();
         let v = b.v();
         let r = b.call(builtin, &[u, v]);
-        b.finish(r)
+        b.finish_height(r)
     };
     // Ties: min(a, b) and max(a, b) return a, so its tangent (BRIEF).
     assert_tangents(&two_arg(Builtin::Min), 0.3, 0.3, [1.0, 0.0], "min tie");
@@ -715,22 +717,22 @@ fn selections_take_the_tangent_of_what_they_return() {
 
     let clamp = |lo: Option<f32>, hi: Option<f32>| {
         // clamp(u, lo or v, hi or 2v)
-        let mut b = IrBuilder::new();
+        let mut b = IrBuilder::height();
         let u = b.u();
         let v = b.v();
         let lo = match lo {
-            Some(x) => b.lit(x),
+            Some(x) => b.float(x),
             None => v,
         };
         let hi = match hi {
-            Some(x) => b.lit(x),
+            Some(x) => b.float(x),
             None => {
-                let two = b.lit(2.0);
+                let two = b.float(2.0);
                 b.mul(two, v)
             }
         };
         let r = b.call(Builtin::Clamp, &[u, lo, hi]);
-        b.finish(r)
+        b.finish_height(r)
     };
     let fixed = clamp(Some(0.0), Some(1.0));
     assert_tangents(&fixed, 0.0, 0.0, [0.0, 0.0], "clamp at lo");
@@ -779,15 +781,15 @@ fn is_zero_literal(g: &Function, id: ExprId) -> bool {
 
 #[test]
 fn constants_and_params_create_no_tangent_code() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let p = b.param(0, Type::Float);
-    let two = b.lit(2.0);
+    let two = b.float(2.0);
     let a = b.mul(p, two);
     let s = b.call(Builtin::Sin, &[a]);
     let i = b.int(3);
     let fi = b.convert(i, Type::Float);
     let r = b.add(s, fi);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = differentiate(&f).unwrap();
     check_ir(&g).unwrap();
     let parts = result_parts(&g);
@@ -801,12 +803,12 @@ fn constants_and_params_create_no_tangent_code() {
 #[test]
 fn one_direction_only_emits_one_tangent() {
     // sin(u) * 2: one cos, one product with du = 1, one product with 2.
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let s = b.call(Builtin::Sin, &[u]);
-    let two = b.lit(2.0);
+    let two = b.float(2.0);
     let r = b.mul(s, two);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = differentiate(&f).unwrap();
     assert_eq!(op_count(&g), 2 + 3 + 1);
     let parts = result_parts(&g);
@@ -819,13 +821,13 @@ fn one_direction_only_emits_one_tangent() {
 
 #[test]
 fn locals_get_tangents_only_when_active() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let counter = b.local("i", Type::Int);
     let constant = b.local("k", Type::Float);
     let active = b.local("acc", Type::Float);
     let late = b.local("late", Type::Float);
-    let one = b.lit(1.0);
+    let one = b.float(1.0);
     b.store(constant, one);
     b.store(active, one);
     b.store(late, one);
@@ -837,7 +839,7 @@ fn locals_get_tangents_only_when_active() {
         let previous = b.load(active);
         b.store(late, previous);
         let k = b.load(constant);
-        let two = b.lit(2.0);
+        let two = b.float(2.0);
         let k2 = b.mul(k, two);
         b.store(constant, k2);
         let acc = b.load(active);
@@ -852,7 +854,7 @@ fn locals_get_tangents_only_when_active() {
     let l = b.load(late);
     let s = b.add(acc, k);
     let r = b.add(s, l);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = differentiate(&f).unwrap();
     let names: Vec<&str> = g.locals.iter().map(|l| l.name.as_str()).collect();
     assert!(
@@ -875,11 +877,11 @@ fn locals_get_tangents_only_when_active() {
 
 #[test]
 fn branches_are_differentiated_in_both_arms() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let x = b.local("x", Type::Float);
-    let c = b.bin(B::Gt, u, v);
+    let c = b.binary(B::Gt, u, v);
     b.if_else(
         c,
         |b| {
@@ -893,7 +895,7 @@ fn branches_are_differentiated_in_both_arms() {
     );
     let after = b.load(x);
     let r = b.mul(after, v);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let grads = gradients(&f);
     for g in &grads {
         let [_, du, dv] = eval_grad(g, 0.7, 0.2);
@@ -906,22 +908,22 @@ fn branches_are_differentiated_in_both_arms() {
 #[test]
 fn a_branch_storing_a_constant_resets_the_tangent() {
     // x = u; if u > 0 { x = 1 }: the tangent local must be stored 0 there.
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let x = b.local("x", Type::Float);
     b.store(x, u);
-    let zero = b.lit(0.0);
-    let c = b.bin(B::Gt, u, zero);
+    let zero = b.float(0.0);
+    let c = b.binary(B::Gt, u, zero);
     b.if_else(
         c,
         |b| {
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             b.store(x, one);
         },
         |_| {},
     );
     let r = b.load(x);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     for g in gradients(&f) {
         assert_eq!(eval_grad(&g, 0.5, 0.0)[1], 0.0);
         assert_eq!(eval_grad(&g, -0.5, 0.0)[1], 1.0);
@@ -930,14 +932,14 @@ fn a_branch_storing_a_constant_resets_the_tangent() {
 
 #[test]
 fn tangent_names_follow_the_primal() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let s = b.call(Builtin::Sin, &[u]);
     b.named(s, "wave");
     let p = b.mul(s, v);
     b.named(p, "product");
-    let f = b.finish(p);
+    let f = b.finish_height(p);
     let g = differentiate(&f).unwrap();
     let has = |name: &str| g.exprs.iter().any(|e| e.name.as_deref() == Some(name));
     // A factored tangent names its factor, an explicit pair each direction.
@@ -947,28 +949,28 @@ fn tangent_names_follow_the_primal() {
 
 #[test]
 fn bad_signatures_and_malformed_input_are_errors() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let p = b.compose(&[u, u]);
-    let f = b.finish(p);
+    let f = b.finish_height(p);
     assert!(matches!(
         differentiate(&f),
         Err(AutodiffError::Signature(_))
     ));
 
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let r = b.add(u, u);
-    let mut f = b.finish(r);
+    let mut f = b.finish_height(r);
     f.body.swap(0, 1);
     assert!(matches!(
         differentiate(&f),
         Err(AutodiffError::Malformed(_))
     ));
 
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
-    let mut f = b.finish(u);
+    let mut f = b.finish_height(u);
     f.exprs[0].kind = ExprKind::Builtin(Builtin::Pow, vec![ExprId(0)]);
     f.body.insert(0, Stmt::Eval(ExprId(0)));
     assert!(differentiate(&f).is_err());
@@ -1079,7 +1081,7 @@ fn build_smooth(b: &mut IrBuilder, e: &Smooth, u: ExprId, v: ExprId) -> ExprId {
     match e {
         Smooth::U => u,
         Smooth::V => v,
-        Smooth::Const(c) => b.lit(*c),
+        Smooth::Const(c) => b.float(*c),
         Smooth::Add(x, y) => {
             let (x, y) = (go(b, x), go(b, y));
             b.add(x, y)
@@ -1095,7 +1097,7 @@ fn build_smooth(b: &mut IrBuilder, e: &Smooth, u: ExprId, v: ExprId) -> ExprId {
         Smooth::DivPositive(x, y) => {
             let (x, y) = (go(b, x), go(b, y));
             let yy = b.mul(y, y);
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             let d = b.add(one, yy);
             b.div(x, d)
         }
@@ -1123,16 +1125,16 @@ fn build_smooth(b: &mut IrBuilder, e: &Smooth, u: ExprId, v: ExprId) -> ExprId {
         Smooth::SqrtPositive(x) => {
             let x = go(b, x);
             let xx = b.mul(x, x);
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             let s = b.add(xx, one);
             b.call(Builtin::Sqrt, &[s])
         }
         Smooth::PowPositive(x, c) => {
             let x = go(b, x);
             let xx = b.mul(x, x);
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             let s = b.add(one, xx);
-            let c = b.lit(*c);
+            let c = b.float(*c);
             b.call(Builtin::Pow, &[s, c])
         }
         Smooth::Mix(x, y, z) => {
@@ -1145,7 +1147,7 @@ fn build_smooth(b: &mut IrBuilder, e: &Smooth, u: ExprId, v: ExprId) -> ExprId {
         }
         Smooth::Length3(x, y) => {
             let (x, y) = (go(b, x), go(b, y));
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             let p = b.compose(&[x, y, one]);
             b.call(Builtin::Length, &[p])
         }
@@ -1157,14 +1159,14 @@ fn build_smooth(b: &mut IrBuilder, e: &Smooth, u: ExprId, v: ExprId) -> ExprId {
         }
         Smooth::NormalizeY(x, y) => {
             let (x, y) = (go(b, x), go(b, y));
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             let p = b.compose(&[x, y, one]);
             let n = b.call(Builtin::Normalize, &[p]);
             b.extract(n, 1)
         }
         Smooth::CrossZ(x, y) => {
             let (x, y) = (go(b, x), go(b, y));
-            let one = b.lit(1.0);
+            let one = b.float(1.0);
             let p = b.compose(&[x, y, one]);
             let q = b.compose(&[y, one, x]);
             let c = b.call(Builtin::Cross, &[p, q]);
@@ -1181,11 +1183,11 @@ proptest! {
         e in smooth_strategy(),
         points in proptest::collection::vec((-1.5f64..1.5, -1.5f64..1.5), 4),
     ) {
-        let mut b = IrBuilder::new();
+        let mut b = IrBuilder::height();
         let u = b.u();
         let v = b.v();
         let r = build_smooth(&mut b, &e, u, v);
-        let f = b.finish(r);
+        let f = b.finish_height(r);
         check_gradient(&f, &points);
     }
 }
@@ -1313,7 +1315,7 @@ fn prelude_programs_differentiate_correctly_and_compactly() {
 fn large_and_deeply_nested_functions_are_handled() {
     // A long chain with an if nested 200 deep around part of it: linear time,
     // no deep recursion per expression.
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let x = b.local("x", Type::Float);
@@ -1322,7 +1324,7 @@ fn large_and_deeply_nested_functions_are_handled() {
         if depth == 0 {
             let mut acc = b.load(x);
             for k in 0..20_000 {
-                let k = b.lit(1.0 + (k % 7) as f32 * 1e-3);
+                let k = b.float(1.0 + (k % 7) as f32 * 1e-3);
                 let s = b.mul(acc, k);
                 let t = b.call(Builtin::Sin, &[s]);
                 acc = b.add(t, v);
@@ -1330,12 +1332,12 @@ fn large_and_deeply_nested_functions_are_handled() {
             b.store(x, acc);
             return;
         }
-        let c = b.bin(B::Lt, u, v);
+        let c = b.binary(B::Lt, u, v);
         b.if_else(c, |b| nest(b, depth - 1, x, u, v), |_| {});
     }
     nest(&mut b, 200, x, u, v);
     let r = b.load(x);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let start = std::time::Instant::now();
     let (h, g) = run_pipeline(f).unwrap();
     validate_function(&h).unwrap();

@@ -5,7 +5,7 @@
 
 use super::*;
 use crate::ir::{BinaryOp as B, Builtin, ExprKind, Function, Literal, Type};
-use crate::proc::test_util::{IrBuilder, Val, check_ir, eval64, ripples, value_fbm};
+use crate::proc::test_util::{IrBuilder, IrBuilderExt, Val, check_ir, eval64, ripples, value_fbm};
 
 fn optimized(f: &Function) -> Function {
     check_ir(f).unwrap();
@@ -60,18 +60,18 @@ fn kind_of_result(g: &Function) -> &ExprKind {
 
 #[test]
 fn folds_constant_arithmetic_and_conversions() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
-    let two = b.lit(2.0);
-    let three = b.lit(3.0);
+    let two = b.float(2.0);
+    let three = b.float(3.0);
     let five = b.add(two, three);
     let seven = b.int(7);
     let minus_two = b.int(-2);
-    let q = b.bin(B::Div, seven, minus_two); // floored: -4
+    let q = b.binary(B::Div, seven, minus_two); // floored: -4
     let qf = b.convert(q, Type::Float);
     let k = b.mul(five, qf); // -20
     let r = b.mul(k, u);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     assert_eq!(op_count(&g), 1);
     match kind_of_result(&g) {
@@ -88,10 +88,10 @@ fn folds_constant_arithmetic_and_conversions() {
 
 #[test]
 fn folds_vector_constants_and_shares_them() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
-    let one = b.lit(1.0);
-    let two = b.lit(2.0);
+    let one = b.float(1.0);
+    let two = b.float(2.0);
     let a = b.compose(&[one, two]);
     let s = b.splat(two, Type::Vec2);
     let c = b.mul(a, s); // (2, 4)
@@ -100,7 +100,7 @@ fn folds_vector_constants_and_shares_them() {
     let p = b.splat(u, Type::Vec2);
     let r = b.mul(p, e);
     let r = b.call(Builtin::Dot, &[r, r]);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     // splat(u), mul, dot; compose(4, 6) is a constant.
     assert_eq!(op_count(&g), 3, "{:#?}", g.body);
@@ -120,7 +120,7 @@ fn only_exact_identities_are_applied() {
         (
             "x * 1",
             |b, x| {
-                let k = b.lit(1.0);
+                let k = b.float(1.0);
                 b.mul(x, k)
             },
             true,
@@ -128,7 +128,7 @@ fn only_exact_identities_are_applied() {
         (
             "1 * x",
             |b, x| {
-                let k = b.lit(1.0);
+                let k = b.float(1.0);
                 b.mul(k, x)
             },
             true,
@@ -136,7 +136,7 @@ fn only_exact_identities_are_applied() {
         (
             "x / 1",
             |b, x| {
-                let k = b.lit(1.0);
+                let k = b.float(1.0);
                 b.div(x, k)
             },
             true,
@@ -144,7 +144,7 @@ fn only_exact_identities_are_applied() {
         (
             "x - 0",
             |b, x| {
-                let k = b.lit(0.0);
+                let k = b.float(0.0);
                 b.sub(x, k)
             },
             true,
@@ -152,7 +152,7 @@ fn only_exact_identities_are_applied() {
         (
             "x + -0",
             |b, x| {
-                let k = b.lit(-0.0);
+                let k = b.float(-0.0);
                 b.add(x, k)
             },
             true,
@@ -160,7 +160,7 @@ fn only_exact_identities_are_applied() {
         (
             "pow(x, 1)",
             |b, x| {
-                let k = b.lit(1.0);
+                let k = b.float(1.0);
                 b.call(Builtin::Pow, &[x, k])
             },
             true,
@@ -177,7 +177,7 @@ fn only_exact_identities_are_applied() {
         (
             "x + 0 (wrong for -0)",
             |b, x| {
-                let k = b.lit(0.0);
+                let k = b.float(0.0);
                 b.add(x, k)
             },
             false,
@@ -185,7 +185,7 @@ fn only_exact_identities_are_applied() {
         (
             "x * 0 (wrong for inf, NaN)",
             |b, x| {
-                let k = b.lit(0.0);
+                let k = b.float(0.0);
                 b.mul(x, k)
             },
             false,
@@ -194,10 +194,10 @@ fn only_exact_identities_are_applied() {
         ("x / x", |b, x| b.div(x, x), false),
     ];
     for (name, build, folds) in cases {
-        let mut b = IrBuilder::new();
+        let mut b = IrBuilder::height();
         let u = b.u();
         let r = build(&mut b, u);
-        let f = b.finish(r);
+        let f = b.finish_height(r);
         let g = optimized(&f);
         assert_eq!(op_count(&g) == 0, folds, "{name}: {:?}", g.exprs);
         for x in [-0.0, 0.0, 1.5, f64::INFINITY, f64::NAN] {
@@ -213,15 +213,15 @@ fn only_exact_identities_are_applied() {
 
 #[test]
 fn rewrites_negation_forms() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let nv = b.neg(v);
     let a = b.add(u, nv); // u - v
-    let m1 = b.lit(-1.0);
+    let m1 = b.float(-1.0);
     let c = b.mul(a, m1); // -(u - v)
     let d = b.sub(u, c); // u + (u - v)
-    let f = b.finish(d);
+    let f = b.finish_height(d);
     let g = optimized(&f);
     assert_eq!(op_count(&g), 2, "{:?}", g.exprs);
     assert_same_values(&f, &g);
@@ -229,13 +229,13 @@ fn rewrites_negation_forms() {
 
 #[test]
 fn non_finite_results_are_not_folded() {
-    let mut b = IrBuilder::new();
-    let one = b.lit(1.0);
-    let zero = b.lit(0.0);
+    let mut b = IrBuilder::height();
+    let one = b.float(1.0);
+    let zero = b.float(0.0);
     let inf = b.div(one, zero);
     let u = b.u();
     let r = b.mul(inf, u);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     assert!(g.exprs.iter().all(|e| match e.kind {
         ExprKind::Literal(Literal::Float(x)) => x.is_finite(),
@@ -246,7 +246,7 @@ fn non_finite_results_are_not_folded() {
 
 #[test]
 fn cse_merges_pure_expressions() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let a = b.call(Builtin::Sin, &[u]);
@@ -254,12 +254,12 @@ fn cse_merges_pure_expressions() {
     let c = b.call(Builtin::Sin, &[u2]);
     let s1 = b.add(a, v);
     let s2 = b.add(v, c); // commuted
-    let l1 = b.bin(B::Lt, u, v);
-    let l2 = b.bin(B::Gt, v, u); // the same comparison
+    let l1 = b.binary(B::Lt, u, v);
+    let l2 = b.binary(B::Gt, v, u); // the same comparison
     let x = b.select(l1, s1, u);
     let y = b.select(l2, s2, u);
     let r = b.mul(x, y);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     // sin, add, lt, select, mul
     assert_eq!(op_count(&g), 5);
@@ -268,13 +268,13 @@ fn cse_merges_pure_expressions() {
 
 #[test]
 fn loads_separated_by_stores_are_not_merged() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let x = b.local("x", Type::Float);
     b.store(x, u);
     let first = b.load(x);
     let again = b.load(x); // same value: merged
-    let two = b.lit(2.0);
+    let two = b.float(2.0);
     let doubled = b.mul(first, two);
     b.store(x, doubled);
     let after = b.load(x); // after a store: distinct
@@ -290,7 +290,7 @@ fn loads_separated_by_stores_are_not_merged() {
     let s = b.add(first, again);
     let s = b.add(s, after);
     let s = b.add(s, last);
-    let f = b.finish(s);
+    let f = b.finish_height(s);
     let g = optimized(&f);
     let loads = g
         .exprs
@@ -305,12 +305,12 @@ fn loads_separated_by_stores_are_not_merged() {
 
 #[test]
 fn if_arms_do_not_leak_into_each_other() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let x = b.local("x", Type::Float);
     b.store(x, u);
-    let c = b.bin(B::Lt, u, v);
+    let c = b.binary(B::Lt, u, v);
     b.if_else(
         c,
         |b| {
@@ -328,7 +328,7 @@ fn if_arms_do_not_leak_into_each_other() {
     let after = b.load(x);
     let s = b.call(Builtin::Sin, &[u]);
     let r = b.add(after, s);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     assert_same_values(&f, &g);
     let sins = g
@@ -341,7 +341,7 @@ fn if_arms_do_not_leak_into_each_other() {
 
 #[test]
 fn dead_code_is_removed() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let unused = b.local("unused", Type::Float);
@@ -349,7 +349,7 @@ fn dead_code_is_removed() {
     let s = b.call(Builtin::Sin, &[v]);
     b.store(unused, s); // never loaded
     let _dead = b.call(Builtin::Cos, &[u]);
-    let c = b.bin(B::Lt, u, v);
+    let c = b.binary(B::Lt, u, v);
     b.if_else(
         c,
         |b| {
@@ -363,7 +363,7 @@ fn dead_code_is_removed() {
         let _ = b.call(Builtin::Tan, &[u]);
     });
     let r = b.mul(u, u);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     assert_eq!(op_count(&g), 1);
     assert!(g.locals.is_empty());
@@ -372,13 +372,13 @@ fn dead_code_is_removed() {
 
 #[test]
 fn constant_control_flow_is_resolved() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let x = b.local("x", Type::Float);
     b.store(x, u);
     let t = b.boolean(true);
     let f_ = b.boolean(false);
-    let c = b.bin(B::Or, f_, t);
+    let c = b.binary(B::Or, f_, t);
     b.if_else(
         c,
         |b| {
@@ -399,7 +399,7 @@ fn constant_control_flow_is_resolved() {
         b.store(x, l2);
     });
     let r = b.load(x);
-    let f = b.finish(r);
+    let f = b.finish_height(r);
     let g = optimized(&f);
     assert!(
         g.body
@@ -416,15 +416,15 @@ fn constant_control_flow_is_resolved() {
 
 #[test]
 fn selects_and_booleans_simplify() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let v = b.v();
     let t = b.boolean(true);
-    let c = b.bin(B::Lt, u, v);
-    let c2 = b.bin(B::And, c, t);
+    let c = b.binary(B::Lt, u, v);
+    let c2 = b.binary(B::And, c, t);
     let same = b.select(c2, u, u);
     let picked = b.select(c2, same, v);
-    let f = b.finish(picked);
+    let f = b.finish_height(picked);
     let g = optimized(&f);
     // lt, select
     assert_eq!(op_count(&g), 2);
@@ -445,11 +445,11 @@ fn realistic_functions_keep_their_values() {
 
 #[test]
 fn malformed_functions_are_left_alone() {
-    let mut b = IrBuilder::new();
+    let mut b = IrBuilder::height();
     let u = b.u();
     let s = b.call(Builtin::Sin, &[u]);
     let r = b.add(s, s);
-    let mut f = b.finish(r);
+    let mut f = b.finish_height(r);
     f.body.swap(1, 2);
     let before = f.clone();
     assert!(try_optimize(&f).is_err());
