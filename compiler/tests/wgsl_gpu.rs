@@ -8,7 +8,9 @@
 
 mod wgsl_support;
 
-use wgsl_support::gpu::{PROBE_DPDU, PROBE_DPDV, PROBE_N, Resource, close, floats, gpu, run_probe};
+use wgsl_support::gpu::{
+    Bound, PROBE_DPDU, PROBE_DPDV, PROBE_N, Resource, close, dispatch, floats, gpu, run_probe,
+};
 use wgsl_support::programs::{
     WavesParams, blinn_reference, semantic_probes, waves_albedo_reference, waves_module,
     waves_reference,
@@ -201,17 +203,19 @@ fn bake_kernel_matches_the_cpu_formula() {
     for directx in [false, true] {
         let config = wgsl::bake_config_bytes(width, height, scale, directx);
         let pixels = u64::from(width * height);
-        let groups = vec![vec![
-            (opts.binding, Resource::Uniform(&params_bytes)),
-            (bindings.config, Resource::Uniform(&config)),
-            (bindings.heights, Resource::Output(pixels * 4)),
-            (bindings.normals, Resource::Output(pixels * 4)),
-        ]];
+        let group = bindings.group;
+        let resources = [
+            Bound::new(group, opts.binding, Resource::Uniform(&params_bytes)),
+            Bound::new(group, bindings.config, Resource::Uniform(&config)),
+            Bound::new(group, bindings.heights, Resource::Output(pixels * 4)),
+            Bound::new(group, bindings.normals, Resource::Output(pixels * 4)),
+        ];
         let [wx, wy, _] = wgsl::BAKE_WORKGROUP_SIZE;
-        let out = gpu.dispatch(
+        let out = dispatch(
+            &gpu,
             &shader,
             "bake",
-            &groups,
+            &resources,
             [width.div_ceil(wx), height.div_ceil(wy), 1],
         );
         let heights = floats(&out[0]);

@@ -11,23 +11,10 @@ use bake_support::{example, module};
 use wrinkle_compiler::ir::{ConstValue, Module, ParamValues};
 use wrinkle_runtime::jit::JitShader;
 use wrinkle_runtime::render::bake::{BakeOptions, BakedMaps, Convention, bake_cpu, bake_gpu_on};
-use wrinkle_runtime::render::gpu::{Gpu, GpuError};
+use wrinkle_runtime::render::gpu::{Gpu, open_for_test};
 
 fn gpu(test: &str) -> Option<Gpu> {
-    match Gpu::open() {
-        Ok(gpu) => {
-            eprintln!("{test}: running on {}", gpu.description());
-            Some(gpu)
-        }
-        Err(e @ GpuError::NoAdapter(_)) => {
-            if std::env::var("CI").as_deref() == Ok("true") {
-                panic!("{test}: {e}, and CI=true requires an adapter");
-            }
-            eprintln!("{test}: {e}: skipped");
-            None
-        }
-        Err(e) => panic!("{test}: {e}"),
-    }
+    open_for_test(test).unwrap_or_else(|e| panic!("{test}: {e}"))
 }
 
 /// Per channel within one step; heights within 1e-5 relative to `height_scale`.

@@ -42,7 +42,7 @@ use rayon::prelude::*;
 use wrinkle_compiler::back::wgsl::{self, ExportNames, Target};
 use wrinkle_compiler::ir::{self, ParamValues};
 
-use super::gpu::{Gpu, GpuError, Resource};
+use super::gpu::{Bound, Gpu, GpuError, Resource};
 use crate::jit::{Entry, JitError, JitShader};
 
 /// The largest width or height a bake accepts.
@@ -487,25 +487,40 @@ pub fn bake_gpu_on(
         opts.convention == Convention::DirectX,
     );
     let map_bytes = opts.pixels() as u64 * 4;
+    let group = bindings.group;
     let mut resources = Vec::new();
     if !module.params.is_empty() {
-        resources.push((wgsl_opts.binding, Resource::Uniform(&params_bytes)));
+        resources.push(Bound::new(
+            wgsl_opts.group,
+            wgsl_opts.binding,
+            Resource::Uniform(&params_bytes),
+        ));
     }
-    resources.push((bindings.config, Resource::Uniform(&config)));
-    resources.push((bindings.heights, Resource::Output(map_bytes)));
-    resources.push((bindings.normals, Resource::Output(map_bytes)));
+    resources.push(Bound::new(
+        group,
+        bindings.config,
+        Resource::Uniform(&config),
+    ));
+    resources.push(Bound::new(
+        group,
+        bindings.heights,
+        Resource::Output(map_bytes),
+    ));
+    resources.push(Bound::new(
+        group,
+        bindings.normals,
+        Resource::Output(map_bytes),
+    ));
     if opts.albedo {
-        resources.push((albedo_binding, Resource::Output(map_bytes)));
+        resources.push(Bound::new(
+            group,
+            albedo_binding,
+            Resource::Output(map_bytes),
+        ));
     }
     let [wx, wy, _] = wgsl::BAKE_WORKGROUP_SIZE;
     let workgroups = [opts.width.div_ceil(wx), opts.height.div_ceil(wy), 1];
-    let outputs = gpu.run(
-        &shader,
-        &entry_points,
-        bindings.group,
-        &resources,
-        workgroups,
-    )?;
+    let outputs = gpu.run(&shader, &entry_points, &resources, workgroups)?;
     let words = |bytes: &[u8]| -> Vec<u32> {
         bytes
             .chunks_exact(4)
