@@ -163,13 +163,15 @@ pub fn run() -> i32 {
     }
 }
 
-/// Reads a source file or standard input (`-`), as bytes.
-fn read_source(file: &str) -> Result<(Vec<u8>, String), Failure> {
+/// Reads a source file or standard input (`-`), as bytes, with the name
+/// diagnostics use for it; the error is the message to print. Every
+/// subcommand reads its FILE through this.
+pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
     if file == "-" {
         let mut buf = Vec::new();
         std::io::stdin()
             .read_to_end(&mut buf)
-            .map_err(|e| Failure(format!("error: cannot read standard input: {e}")))?;
+            .map_err(|e| format!("error: cannot read standard input: {e}"))?;
         return Ok((buf, "<stdin>".to_string()));
     }
     let path = Path::new(file);
@@ -177,18 +179,17 @@ fn read_source(file: &str) -> Result<(Vec<u8>, String), Failure> {
     if let Ok(meta) = std::fs::metadata(path)
         && meta.len() > (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4
     {
-        return Err(Failure(format!(
+        return Err(format!(
             "error: {file}: source file too large: {} bytes (the limit is 1 MiB)",
             meta.len()
-        )));
+        ));
     }
-    let bytes =
-        std::fs::read(path).map_err(|e| Failure(format!("error: cannot read {file}: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| format!("error: cannot read {file}: {e}"))?;
     Ok((bytes, file.to_string()))
 }
 
 fn compile_file(file: &str) -> Result<Compiled, Failure> {
-    let (bytes, name) = read_source(file)?;
+    let (bytes, name) = read_source(file).map_err(Failure)?;
     wrinkle_compiler::compile_bytes(&bytes, &name).map_err(|e| Failure(e.render()))
 }
 
@@ -209,7 +210,7 @@ fn json_escape(s: &str) -> String {
 }
 
 fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> {
-    let (bytes, name) = read_source(file)?;
+    let (bytes, name) = read_source(file).map_err(Failure)?;
     match wrinkle_compiler::compile_bytes(&bytes, &name) {
         Ok(compiled) => {
             if emit == Some(Emit::Ir) {

@@ -11,7 +11,6 @@
 //! informational lines (the height range is also stored in the height
 //! PNG's `Comment` chunk).
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -91,26 +90,6 @@ pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     };
     bake::check_size(width, height).map_err(|e| format!("`--size {text}`: {e}"))?;
     Ok((width, height))
-}
-
-fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
-    if file == "-" {
-        let mut bytes = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut bytes)
-            .map_err(|e| format!("error: cannot read standard input: {e}"))?;
-        return Ok((bytes, "<stdin>".into()));
-    }
-    if let Ok(meta) = std::fs::metadata(file)
-        && meta.len() > (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4
-    {
-        return Err(format!(
-            "error: {file}: source file too large: {} bytes (the limit is 1 MiB)",
-            meta.len()
-        ));
-    }
-    let bytes = std::fs::read(file).map_err(|e| format!("error: cannot read {file}: {e}"))?;
-    Ok((bytes, file.into()))
 }
 
 /// The kind of each requested output.
@@ -258,7 +237,7 @@ pub fn run(args: &BakeArgs) -> Result<(), String> {
         ));
     }
     let outputs = outputs(args)?;
-    let (bytes, name) = read_source(&args.file)?;
+    let (bytes, name) = crate::cli::read_source(&args.file)?;
     let compiled = wrinkle_compiler::compile_bytes(&bytes, &name).map_err(|e| e.render())?;
     let module = &compiled.module;
     let mut params = ParamValues::defaults(module);

@@ -1,7 +1,7 @@
 //! `wrinkle preview` and `wrinkle watch`: argument parsing, progress bars
 //! and output handling around `wrinkle_runtime::render::preview`.
 
-use std::io::{IsTerminal, Read, Write};
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -232,26 +232,6 @@ fn output_path(args: &PreviewArgs) -> Result<PathBuf, String> {
     }
 }
 
-fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
-    if file == "-" {
-        let mut buf = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut buf)
-            .map_err(|e| format!("error: cannot read standard input: {e}"))?;
-        return Ok((buf, "<stdin>".to_string()));
-    }
-    if let Ok(meta) = std::fs::metadata(file)
-        && meta.len() > (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4
-    {
-        return Err(format!(
-            "error: {file}: source file too large: {} bytes (the limit is 1 MiB)",
-            meta.len()
-        ));
-    }
-    let bytes = std::fs::read(file).map_err(|e| format!("error: cannot read {file}: {e}"))?;
-    Ok((bytes, file.to_string()))
-}
-
 /// An indicatif bar on standard error that only appears once the work has
 /// taken half a second (and never when quiet or not a terminal).
 struct Bar {
@@ -317,7 +297,7 @@ pub fn run(args: &PreviewArgs) -> Result<(), String> {
     let opts = options(args)?;
     let output = output_path(args)?;
     let env = environment(args)?;
-    let (bytes, name) = read_source(&args.file)?;
+    let (bytes, name) = crate::cli::read_source(&args.file)?;
     let bar = Bar::new(args.quiet);
     let result = preview::preview_source(&bytes, &name, &opts, &env, &bar, None)
         .map_err(|e| e.to_string())?;
