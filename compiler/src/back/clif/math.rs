@@ -86,7 +86,7 @@ const PIO2_FMA: [u32; 3] = [0x3fc9_0fda, 0x33a2_2168, 0x27c2_34c5];
 
 /// Above this |x| (and for every group without FMA) `sin`/`cos` reduce in
 /// f64; below, `k < 2^17` keeps the f32 reduction's error under 1e-17.
-const TRIG_FAST_LIMIT: f32 = 131_072.0;
+pub(super) const TRIG_FAST_LIMIT: f32 = 131_072.0;
 
 /// (sin(r)/r - 1)/z and (cos(r) - 1 + z/2)/z², z = r², on |r| ≤ π/4: Cephes'
 /// `sinf`/`cosf` minimax coefficients (Moshier), highest degree first.
@@ -191,9 +191,15 @@ impl Emit<'_> {
     /// larger (or non-finite) lane branches to the f64 reduction, which is
     /// exact for |x| < 2^32; without FMA every group takes it, because the
     /// f32 products `k·piece` would round.
-    fn reduce_for_sin_cos(&mut self, x: Value) -> (Value, Value) {
+    ///
+    /// `bounded` says the caller proved |x| ≤ [`TRIG_FAST_LIMIT`] for every
+    /// non-NaN lane (see `range.rs`): then there is no branch at all.
+    fn reduce_for_sin_cos(&mut self, x: Value, bounded: bool) -> (Value, Value) {
         if !self.features.fma {
             return self.reduce_pio2_wide(x);
+        }
+        if bounded {
+            return self.reduce_pio2_fused(x);
         }
         let ax = self.fabs(x);
         let small = self.fcmp_k(FloatCC::LessThanOrEqual, ax, TRIG_FAST_LIMIT);
@@ -209,13 +215,7 @@ impl Emit<'_> {
         self.b.set_cold_block(wide);
 
         self.b.switch_to_block(fast);
-        let y = self.mul_k(x, FRAC_2_PI);
-        let (kf, k_fast) = self.round_magic(y);
-        let mut r_fast = x;
-        for bits in PIO2_FMA {
-            let minus_piece = self.fbits(bits ^ super::emit::SIGN_BIT);
-            r_fast = self.b.ins().fma(kf, minus_piece, r_fast);
-        }
+        let (r_fast, k_fast) = self.reduce_pio2_fused(x);
         self.b.ins().jump(merge, &[r_fast.into(), k_fast.into()]);
 
         self.b.switch_to_block(wide);
@@ -224,6 +224,19 @@ impl Emit<'_> {
 
         self.b.seal_block(merge);
         self.b.switch_to_block(merge);
+        (r, k)
+    }
+
+    /// The three fused Cody–Waite steps of [`Self::reduce_for_sin_cos`], for
+    /// |x| ≤ [`TRIG_FAST_LIMIT`] (NaN lanes stay NaN).
+    fn reduce_pio2_fused(&mut self, x: Value) -> (Value, Value) {
+        let y = self.mul_k(x, FRAC_2_PI);
+        let (kf, k) = self.round_magic(y);
+        let mut r = x;
+        for bits in PIO2_FMA {
+            let minus_piece = self.fbits(bits ^ super::emit::SIGN_BIT);
+            r = self.b.ins().fma(kf, minus_piece, r);
+        }
         (r, k)
     }
 
@@ -284,8 +297,8 @@ impl Emit<'_> {
     /// `(cos a, sin a)`). Both minimax polynomials (Cephes `sinf`/`cosf`)
     /// run in f32 on |r| ≤ π/4; the quadrant `k mod 4` then swaps and signs
     /// them. Measured error ≤ 2 ulp (`runtime/tests/jit_accuracy.rs`).
-    fn sin_cos_pair_fast(&mut self, x: Value) -> (Value, Value) {
-        let (r, k) = self.reduce_for_sin_cos(x);
+    fn sin_cos_pair_fast(&mut self, x: Value, bounded: bool) -> (Value, Value) {
+        let (r, k) = self.reduce_for_sin_cos(x, bounded);
         let z = self.mul(r, r);
         let ps = self.poly(z, &SIN_COEFFS);
         let rz = self.mul(r, z);
@@ -445,25 +458,26 @@ impl Emit<'_> {
 
     /// `(sin(x), cos(x))`: the fast f32 kernels or the precise f64 ones,
     /// as [`super::Features::fast_math`] says.
-    pub(super) fn sin_cos_pair(&mut self, x: Value) -> (Value, Value) {
+    /// `bounded`: |x| ≤ 131072 is proven for every non-NaN lane.
+    pub(super) fn sin_cos_pair(&mut self, x: Value, bounded: bool) -> (Value, Value) {
         if self.features.fast_math {
-            self.sin_cos_pair_fast(x)
+            self.sin_cos_pair_fast(x, bounded)
         } else {
             self.sin_cos_pair_precise(x)
         }
     }
 
-    pub(super) fn sin(&mut self, x: Value) -> Value {
+    pub(super) fn sin(&mut self, x: Value, bounded: bool) -> Value {
         if self.features.fast_math {
-            self.sin_cos_pair_fast(x).0
+            self.sin_cos_pair_fast(x, bounded).0
         } else {
             self.sin_or_cos_precise(x, false)
         }
     }
 
-    pub(super) fn cos(&mut self, x: Value) -> Value {
+    pub(super) fn cos(&mut self, x: Value, bounded: bool) -> Value {
         if self.features.fast_math {
-            self.sin_cos_pair_fast(x).1
+            self.sin_cos_pair_fast(x, bounded).1
         } else {
             self.sin_or_cos_precise(x, true)
         }

@@ -17,6 +17,7 @@
 
 mod emit;
 mod math;
+mod range;
 mod translate;
 mod uniform;
 

@@ -210,3 +210,42 @@ fn invalid_ir_is_an_error() {
     let function = f.finish(n);
     assert!(lower(&function, &[], Features::BASELINE).is_err());
 }
+
+/// Blocks of the kernel for `height = sin(angle(u))`, fast math with FMA.
+fn sine_blocks(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> usize {
+    let mut b = FnBuilder::entry("height", Type::Float);
+    let u = b.u();
+    let a = angle(&mut b, u);
+    let s = b.call(Builtin::Sin, &[a]);
+    let c = b.call(Builtin::Cos, &[a]);
+    let sum = b.add(s, c);
+    let function = b.finish(sum);
+    let features = Features {
+        fma: true,
+        fast_math: true,
+    };
+    let f = lower(&function, &[], features).unwrap();
+    verify(&f);
+    f.layout.blocks().count()
+}
+
+#[test]
+fn a_bounded_trig_argument_needs_no_wide_reduction() {
+    // A gradient angle, 2π·fract(u): no branch to the f64 reduction.
+    let bounded = sine_blocks(|b, u| {
+        let f = b.call(Builtin::Fract, &[u]);
+        let tau = b.float(std::f32::consts::TAU);
+        b.mul(tau, f)
+    });
+    // u itself may be huge: the kernel keeps the cold branch.
+    let unbounded = sine_blocks(|_, u| u);
+    // Just past the limit (2·65536·fract(u) ≤ 131072, but the check keeps a
+    // factor 2 in hand): still branched.
+    let at_limit = sine_blocks(|b, u| {
+        let f = b.call(Builtin::Fract, &[u]);
+        let k = b.float(131_072.0);
+        b.mul(k, f)
+    });
+    assert!(bounded < unbounded, "{bounded} vs {unbounded} blocks");
+    assert_eq!(at_limit, unbounded);
+}

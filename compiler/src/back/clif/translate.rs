@@ -24,8 +24,9 @@ use cranelift_codegen::isa::TargetFrontendConfig;
 use cranelift_frontend::{FunctionBuilder, Variable};
 
 use super::emit::{Emit, F32X4, I32X4};
+use super::range::Ranges;
 use super::uniform::Uniformity;
-use super::{ClifError, Features};
+use super::{ClifError, Features, math};
 use crate::ir::{
     self, BinaryOp, Builtin, ExprId, ExprKind, Literal, LocalId, MAX_LOOP_ITERATIONS, Stmt, Type,
     UnaryOp,
@@ -56,6 +57,8 @@ pub struct FunctionTranslator<'a, 'f> {
     cse: Vec<HashMap<CseKey, Comps>>,
     /// Operands of both a `sin` and a `cos`: lowered once as a pair.
     sin_cos_args: HashSet<ExprId>,
+    /// Value ranges, for the range checks they make unnecessary.
+    ranges: Ranges,
 }
 
 /// What makes two expressions compute the same thing: the operation, its
@@ -114,6 +117,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             args: Vec::new(),
             cse: vec![HashMap::new()],
             sin_cos_args: sin_cos_args(function),
+            ranges: Ranges::analyze(function),
         })
     }
 
@@ -632,9 +636,10 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
     /// in the same scope costs nothing.
     fn sin_cos(&mut self, which: Builtin, arg: ExprId, ty: Type) -> Result<Comps, ClifError> {
         let x = self.value(arg)?;
+        let bounded = self.trig_in_fast_range(arg);
         let (mut sines, mut cosines) = (Vec::with_capacity(x.len()), Vec::with_capacity(x.len()));
         for &c in &x {
-            let (s, co) = self.e.sin_cos_pair(c);
+            let (s, co) = self.e.sin_cos_pair(c, bounded);
             sines.push(s);
             cosines.push(co);
         }
@@ -651,6 +656,14 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             }
         }
         Ok(mine)
+    }
+
+    /// Whether `arg` provably stays within the fast trigonometric
+    /// reduction's range (with a factor 2 to spare).
+    fn trig_in_fast_range(&self, arg: ExprId) -> bool {
+        self.ranges
+            .of(arg)
+            .is_some_and(|r| r.magnitude() <= f64::from(math::TRIG_FAST_LIMIT) / 2.0)
     }
 
     fn convert(&mut self, x: Value, from: Type, to: Type) -> Result<Value, ClifError> {
@@ -903,8 +916,14 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             F::Log => map(self, &|e, x| e.log(x[0])),
             F::Log2 => map(self, &|e, x| e.log2(x[0])),
             F::Pow => map(self, &|e, x| e.pow(x[0], x[1])),
-            F::Sin => map(self, &|e, x| e.sin(x[0])),
-            F::Cos => map(self, &|e, x| e.cos(x[0])),
+            F::Sin => {
+                let bounded = args.first().is_some_and(|a| self.trig_in_fast_range(*a));
+                map(self, &|e, x| e.sin(x[0], bounded))
+            }
+            F::Cos => {
+                let bounded = args.first().is_some_and(|a| self.trig_in_fast_range(*a));
+                map(self, &|e, x| e.cos(x[0], bounded))
+            }
             F::Tan => map(self, &|e, x| e.tan(x[0])),
             F::Asin => map(self, &|e, x| e.asin(x[0])),
             F::Acos => map(self, &|e, x| e.acos(x[0])),
