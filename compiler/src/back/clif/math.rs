@@ -193,13 +193,16 @@ impl Emit<'_> {
     /// f32 products `k·piece` would round.
     ///
     /// `bounded` says the caller proved |x| ≤ [`TRIG_FAST_LIMIT`] for every
-    /// non-NaN lane (see `range.rs`): then there is no branch at all.
+    /// non-NaN lane (see `range.rs`). Then the cold arm repeats the fused
+    /// steps instead of holding the f64 reduction: about 40 instructions
+    /// less to compile per call, and an unsound bound would cost accuracy,
+    /// never a crash. The branch itself stays, although it never goes the
+    /// cold way: it pins where Cranelift places the argument's computation,
+    /// and without it fbm and the domain warp ran 20% slower (measured:
+    /// one straight-line block elaborates in a worse order).
     fn reduce_for_sin_cos(&mut self, x: Value, bounded: bool) -> (Value, Value) {
         if !self.features.fma {
             return self.reduce_pio2_wide(x);
-        }
-        if bounded {
-            return self.reduce_pio2_fused(x);
         }
         let ax = self.fabs(x);
         let small = self.fcmp_k(FloatCC::LessThanOrEqual, ax, TRIG_FAST_LIMIT);
@@ -219,7 +222,11 @@ impl Emit<'_> {
         self.b.ins().jump(merge, &[r_fast.into(), k_fast.into()]);
 
         self.b.switch_to_block(wide);
-        let (r_wide, k_wide) = self.reduce_pio2_wide(x);
+        let (r_wide, k_wide) = if bounded {
+            self.reduce_pio2_fused(x)
+        } else {
+            self.reduce_pio2_wide(x)
+        };
         self.b.ins().jump(merge, &[r_wide.into(), k_wide.into()]);
 
         self.b.seal_block(merge);

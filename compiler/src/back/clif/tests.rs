@@ -211,8 +211,9 @@ fn invalid_ir_is_an_error() {
     assert!(lower(&function, &[], Features::BASELINE).is_err());
 }
 
-/// Blocks of the kernel for `height = sin(angle(u))`, fast math with FMA.
-fn sine_blocks(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> usize {
+/// Instructions of the kernel for `height = sin(a) + cos(a)`, `a =
+/// angle(u)`, fast math with FMA.
+fn sine_instructions(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> usize {
     let mut b = FnBuilder::entry("height", Type::Float);
     let u = b.u();
     let a = angle(&mut b, u);
@@ -226,26 +227,37 @@ fn sine_blocks(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> usize {
     };
     let f = lower(&function, &[], features).unwrap();
     verify(&f);
-    f.layout.blocks().count()
+    f.layout
+        .blocks()
+        .map(|b| f.layout.block_insts(b).count())
+        .sum()
 }
 
 #[test]
 fn a_bounded_trig_argument_needs_no_wide_reduction() {
-    // A gradient angle, 2π·fract(u): no branch to the f64 reduction.
-    let bounded = sine_blocks(|b, u| {
+    // A gradient angle, 2π·fract(u): the cold arm holds no f64 reduction.
+    let bounded = sine_instructions(|b, u| {
         let f = b.call(Builtin::Fract, &[u]);
         let tau = b.float(std::f32::consts::TAU);
         b.mul(tau, f)
     });
     // u itself may be huge: the kernel keeps the cold branch.
-    let unbounded = sine_blocks(|_, u| u);
+    let unbounded = sine_instructions(|_, u| u);
     // Just past the limit (2·65536·fract(u) ≤ 131072, but the check keeps a
     // factor 2 in hand): still branched.
-    let at_limit = sine_blocks(|b, u| {
+    let at_limit = sine_instructions(|b, u| {
         let f = b.call(Builtin::Fract, &[u]);
         let k = b.float(131_072.0);
         b.mul(k, f)
     });
-    assert!(bounded < unbounded, "{bounded} vs {unbounded} blocks");
-    assert_eq!(at_limit, unbounded);
+    // The f64 reduction is ~40 instructions (two f64x2 halves).
+    assert!(
+        bounded + 30 < unbounded,
+        "{bounded} vs {unbounded} instructions"
+    );
+    // The same angle code plus the literal and fract: within a few.
+    assert!(
+        at_limit >= unbounded,
+        "{at_limit} vs {unbounded} instructions"
+    );
 }
