@@ -67,6 +67,30 @@ impl<'a> Emit<'a> {
         self.opaque_zero = Some((z64, z32));
     }
 
+    /// A branch on `x` whose two arms meet again at once. It computes
+    /// nothing, but it is a use with a side effect: Cranelift's egraph
+    /// elaborates each pure value at its first use, so `x` and what it
+    /// depends on are pinned before the branch instead of being placed
+    /// wherever a later use pulls them. Long straight-line kernels run
+    /// markedly slower without such pins (measured: the precise `sin`/`cos`
+    /// of fbm and the domain warp 1.45× slower).
+    pub(super) fn order_anchor(&mut self, x: Value) {
+        let bits = self.as_i(x);
+        let any = self.b.ins().vany_true(bits);
+        let taken = self.b.create_block();
+        let not_taken = self.b.create_block();
+        let join = self.b.create_block();
+        self.b.ins().brif(any, taken, &[], not_taken, &[]);
+        self.b.seal_block(taken);
+        self.b.seal_block(not_taken);
+        for arm in [taken, not_taken] {
+            self.b.switch_to_block(arm);
+            self.b.ins().jump(join, &[]);
+        }
+        self.b.seal_block(join);
+        self.b.switch_to_block(join);
+    }
+
     /// A splatted constant, built once per kernel call in the preheader.
     ///
     /// Cranelift's egraph re-places pure values at their uses and hoists an

@@ -193,16 +193,17 @@ impl Emit<'_> {
     /// f32 products `k·piece` would round.
     ///
     /// `bounded` says the caller proved |x| ≤ [`TRIG_FAST_LIMIT`] for every
-    /// non-NaN lane (see `range.rs`). Then the cold arm repeats the fused
-    /// steps instead of holding the f64 reduction: about 40 instructions
-    /// less to compile per call, and an unsound bound would cost accuracy,
-    /// never a crash. The branch itself stays, although it never goes the
-    /// cold way: it pins where Cranelift places the argument's computation,
-    /// and without it fbm and the domain warp ran 20% slower (measured:
-    /// one straight-line block elaborates in a worse order).
+    /// non-NaN lane (see `range.rs`): then only the fused steps are
+    /// emitted, about 40 instructions less to compile per call, behind an
+    /// [`Emit::order_anchor`] in place of the range check (without one, fbm
+    /// and the domain warp ran 20% slower).
     fn reduce_for_sin_cos(&mut self, x: Value, bounded: bool) -> (Value, Value) {
         if !self.features.fma {
             return self.reduce_pio2_wide(x);
+        }
+        if bounded {
+            self.order_anchor(x);
+            return self.reduce_pio2_fused(x);
         }
         let ax = self.fabs(x);
         let small = self.fcmp_k(FloatCC::LessThanOrEqual, ax, TRIG_FAST_LIMIT);
@@ -222,11 +223,7 @@ impl Emit<'_> {
         self.b.ins().jump(merge, &[r_fast.into(), k_fast.into()]);
 
         self.b.switch_to_block(wide);
-        let (r_wide, k_wide) = if bounded {
-            self.reduce_pio2_fused(x)
-        } else {
-            self.reduce_pio2_wide(x)
-        };
+        let (r_wide, k_wide) = self.reduce_pio2_wide(x);
         self.b.ins().jump(merge, &[r_wide.into(), k_wide.into()]);
 
         self.b.seal_block(merge);
@@ -349,6 +346,7 @@ impl Emit<'_> {
     /// `cos(x) = (-1)^(m+1) sin(r)`; |r| ≤ π/2. The reduction is exact for
     /// |x| < 2^32 (π/2 in 20-bit pieces).
     fn sin_or_cos_precise(&mut self, x: Value, cos: bool) -> Value {
+        self.order_anchor(x);
         // Beyond 2^32 the reduction is no longer exact; clamping keeps the
         // reduced argument small so results stay in [-1, 1] (NaN stays NaN,
         // infinities are patched to NaN at the end).
@@ -413,6 +411,7 @@ impl Emit<'_> {
     /// sin and cos in f64 (truncation below 1e-15 relative), then the
     /// quadrant `n mod 4` picks and signs them.
     fn sin_cos_pair_precise(&mut self, x: Value) -> (Value, Value) {
+        self.order_anchor(x);
         let x_in = x;
         let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
         let mut sines = [x; 2];
