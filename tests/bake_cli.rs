@@ -13,6 +13,18 @@ fn wrinkle(args: &[&str]) -> Output {
     cli_support::wrinkle(args, None)
 }
 
+/// `wrinkle bake FILE ARGS…`.
+fn bake(file: &str, args: &[&str]) -> Output {
+    let mut all = vec!["bake", file];
+    all.extend_from_slice(args);
+    wrinkle(&all)
+}
+
+/// A path as a command-line argument.
+fn text(path: &Path) -> &str {
+    path.to_str().expect("UTF-8 path")
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("wrinkle-cli-bake-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -55,20 +67,21 @@ fn bakes_every_map() {
     let n = dir.join("n.png");
     let h = dir.join("h.png");
     let a = dir.join("a.png");
-    let o = wrinkle(&[
-        "bake",
+    let o = bake(
         &file,
-        "--normal-map",
-        n.to_str().unwrap(),
-        "--height-map",
-        h.to_str().unwrap(),
-        "--albedo-map",
-        a.to_str().unwrap(),
-        "--size",
-        "64x32",
-        "--param",
-        "amp=0.2",
-    ]);
+        &[
+            "--normal-map",
+            text(&n),
+            "--height-map",
+            text(&h),
+            "--albedo-map",
+            text(&a),
+            "--size",
+            "64x32",
+            "--param",
+            "amp=0.2",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(png_header(&n), (64, 32, 2, 8), "RGB 8-bit");
     assert_eq!(png_header(&a), (64, 32, 2, 8), "RGB 8-bit");
@@ -93,15 +106,7 @@ fn bakes_every_map() {
     );
     // EXR and a square size.
     let exr = dir.join("h.exr");
-    let o = wrinkle(&[
-        "bake",
-        &file,
-        "--height-map",
-        exr.to_str().unwrap(),
-        "--size",
-        "16",
-        "-q",
-    ]);
+    let o = bake(&file, &["--height-map", text(&exr), "--size", "16", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         &std::fs::read(&exr).unwrap()[..4],
@@ -136,14 +141,7 @@ fn refuses_absurd_sizes_before_working() {
         "axb",
         "1x2x3",
     ] {
-        let o = wrinkle(&[
-            "bake",
-            &file,
-            "--normal-map",
-            n.to_str().unwrap(),
-            "--size",
-            size,
-        ]);
+        let o = bake(&file, &["--normal-map", text(&n), "--size", size]);
         assert_eq!(o.status.code(), Some(1), "--size {size}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("--size"),
@@ -168,12 +166,12 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
     let bad = dir.join("bad.bump");
     std::fs::write(&bad, "fn height(u: float) -> float { return u }").unwrap();
     let n = dir.join("n.png");
-    let n = n.to_str().unwrap();
+    let n = text(&n);
     let missing = dir.join("no/such/folder/n.png");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["bake", &file], "nothing to bake"),
         (
-            vec!["bake", &file, "--normal-map", missing.to_str().unwrap()],
+            vec!["bake", &file, "--normal-map", text(&missing)],
             "does not exist",
         ),
         (vec!["bake", &file, "--normal-map", "n.tga"], "PNG"),
@@ -194,14 +192,8 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
             vec!["bake", &file, "--normal-map", n, "--scale", "0"],
             "--scale",
         ),
-        (
-            vec!["bake", flat.to_str().unwrap(), "--albedo-map", n],
-            "albedo",
-        ),
-        (
-            vec!["bake", bad.to_str().unwrap(), "--normal-map", n],
-            "bad.bump",
-        ),
+        (vec!["bake", text(&flat), "--albedo-map", n], "albedo"),
+        (vec!["bake", text(&bad), "--normal-map", n], "bad.bump"),
         (
             vec!["bake", "missing.bump", "--normal-map", n],
             "missing.bump",
@@ -213,7 +205,7 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
     // Command-line syntax errors are clap's: status 2.
-    let o = wrinkle(&["bake", &file, "--convention", "sideways", "--normal-map", n]);
+    let o = bake(&file, &["--convention", "sideways", "--normal-map", n]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert_eq!(entries(&dir), ["bad.bump", "flat.bump", "shader.bump"]);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -227,37 +219,24 @@ fn a_failed_write_keeps_the_old_file_and_leaves_no_temporary() {
     std::fs::write(&n, b"the previous map").unwrap();
     // The height map's name is taken by a folder: the rename fails.
     std::fs::create_dir(dir.join("h.png")).unwrap();
-    let o = wrinkle(&[
-        "bake",
+    let o = bake(
         &file,
-        "--height-map",
-        dir.join("h.png").to_str().unwrap(),
-        "--size",
-        "8",
-    ]);
+        &[
+            "--height-map",
+            dir.join("h.png").to_str().unwrap(),
+            "--size",
+            "8",
+        ],
+    );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("h.png"), "{}", stderr(&o));
     assert_eq!(entries(&dir), ["h.png", "n.png", "shader.bump"]);
     // A run that fails before writing leaves the old map as it was.
-    let o = wrinkle(&[
-        "bake",
-        &file,
-        "--normal-map",
-        n.to_str().unwrap(),
-        "--size",
-        "0",
-    ]);
+    let o = bake(&file, &["--normal-map", text(&n), "--size", "0"]);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(std::fs::read(&n).unwrap(), b"the previous map");
     // A successful run replaces it whole.
-    let o = wrinkle(&[
-        "bake",
-        &file,
-        "--normal-map",
-        n.to_str().unwrap(),
-        "--size",
-        "8",
-    ]);
+    let o = bake(&file, &["--normal-map", text(&n), "--size", "8"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(png_header(&n), (8, 8, 2, 8));
     assert_eq!(entries(&dir), ["h.png", "n.png", "shader.bump"]);
@@ -271,16 +250,17 @@ fn convention_flips_green_end_to_end() {
     let gl = dir.join("gl.png");
     let dx = dir.join("dx.png");
     for (path, convention) in [(&gl, "opengl"), (&dx, "directx")] {
-        let o = wrinkle(&[
-            "bake",
+        let o = bake(
             &file,
-            "--normal-map",
-            path.to_str().unwrap(),
-            "--size",
-            "8",
-            "--convention",
-            convention,
-        ]);
+            &[
+                "--normal-map",
+                text(path),
+                "--size",
+                "8",
+                "--convention",
+                convention,
+            ],
+        );
         assert!(o.status.success(), "{}", stderr(&o));
     }
     assert_ne!(std::fs::read(&gl).unwrap(), std::fs::read(&dx).unwrap());
@@ -293,24 +273,12 @@ fn gpu_bakes_the_same_map_or_says_there_is_no_adapter() {
     let file = shader(&dir, TILT);
     let gpu_map = dir.join("gpu.png");
     let cpu_map = dir.join("cpu.png");
-    let o = wrinkle(&[
-        "bake",
-        &file,
-        "--normal-map",
-        cpu_map.to_str().unwrap(),
-        "--size",
-        "24x16",
-    ]);
+    let o = bake(&file, &["--normal-map", text(&cpu_map), "--size", "24x16"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = wrinkle(&[
-        "bake",
+    let o = bake(
         &file,
-        "--normal-map",
-        gpu_map.to_str().unwrap(),
-        "--size",
-        "24x16",
-        "--gpu",
-    ]);
+        &["--normal-map", text(&gpu_map), "--size", "24x16", "--gpu"],
+    );
     if !o.status.success() && stderr(&o).contains("no GPU adapter") {
         assert_ne!(
             std::env::var("CI").as_deref(),
@@ -337,7 +305,7 @@ fn gpu_without_an_adapter_is_a_clear_error() {
             "bake",
             &file,
             "--normal-map",
-            n.to_str().unwrap(),
+            text(&n),
             "--size",
             "8",
             "--gpu",
