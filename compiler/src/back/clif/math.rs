@@ -199,6 +199,9 @@ impl Emit<'_> {
     /// and the domain warp ran 20% slower).
     fn reduce_for_sin_cos(&mut self, x: Value, bounded: bool) -> (Value, Value) {
         if !self.features.fma {
+            // Branch-free too, so anchored like the precise kernels (fbm
+            // and the warp 1.3× faster without FMA, measured).
+            self.order_anchor(x);
             return self.reduce_pio2_wide(x);
         }
         if bounded {
