@@ -17,8 +17,9 @@
 //! rest (`tan asin acos atan atan2 sinh cosh tanh`) are the classic Cephes
 //! single-precision kernels (Moshier; coefficients are Cephes' published
 //! values in their shortest f32 form): Cody–Waite range reduction and a
-//! short minimax polynomial. Lanes are combined by masks; the one branch is
-//! the fast reduction's uniform test. Special values (±0, ±inf, NaN,
+//! short minimax polynomial. Lanes are combined by masks; the only
+//! branches are the fast reduction's uniform test and order anchors
+//! ([`Emit::order_anchor`]), which never choose between code. Special values (±0, ±inf, NaN,
 //! out-of-domain) follow C / Rust `f32` semantics, checked lane by lane with
 //! compare + select.
 //!

@@ -4,9 +4,9 @@
 //! The fast `sin`/`cos` reduction branches to an exact f64 reduction when a
 //! lane exceeds |x| = 131072. Most trigonometry in shaders has an argument
 //! that is bounded by construction: a noise gradient's angle is
-//! `6.2831855 * hash(cell)`, in [0, 2π]. For those the cold branch is dead
-//! code, yet it costs compile time (it is most of a perlin octave's blocks)
-//! and a test per call. This forward interval analysis finds them.
+//! `6.2831855 * hash(cell)`, in [0, 2π]. For those the f64 reduction is
+//! dead code, yet it costs compile time (~40 instructions per call) and a
+//! test per call. This forward interval analysis finds them.
 //!
 //! An [`Interval`] bounds every value an expression can take *except NaN*:
 //! the kernels that use a bound pass NaN lanes through on either path, so a
@@ -94,19 +94,12 @@ impl Interval {
 /// Bounds of every float scalar expression of `function` that has them.
 pub(super) struct Ranges {
     exprs: Vec<Option<Interval>>,
-    /// Which expressions are float literals (never NaN).
-    literal: Vec<bool>,
 }
 
 impl Ranges {
     pub(super) fn analyze(function: &Function) -> Ranges {
         let mut ranges = Ranges {
             exprs: vec![None; function.exprs.len()],
-            literal: function
-                .exprs
-                .iter()
-                .map(|e| matches!(e.kind, ExprKind::Literal(Literal::Float(x)) if x.is_finite()))
-                .collect(),
         };
         ranges.block(function, &function.body);
         ranges
@@ -162,12 +155,12 @@ impl Ranges {
                 ExprKind::Splat(x) => of(x),
                 _ => None,
             },
-            ExprKind::Builtin(builtin, args) => self.builtin(*builtin, args),
+            ExprKind::Builtin(builtin, args) => self.builtin(function, *builtin, args),
             _ => None,
         }
     }
 
-    fn builtin(&self, builtin: Builtin, args: &[ExprId]) -> Option<Interval> {
+    fn builtin(&self, function: &Function, builtin: Builtin, args: &[ExprId]) -> Option<Interval> {
         use Builtin as F;
         let arg = |k: usize| args.get(k).and_then(|a| self.of(*a));
         match builtin {
@@ -197,9 +190,8 @@ impl Ranges {
             F::Clamp => {
                 let is_literal = |k: usize| {
                     args.get(k)
-                        .and_then(|a| self.literal.get(a.index()))
-                        .copied()
-                        .unwrap_or(false)
+                        .and_then(|a| function.expr(*a))
+                        .is_some_and(|e| matches!(e.kind, ExprKind::Literal(Literal::Float(_))))
                 };
                 (is_literal(1) && is_literal(2)).then_some(arg(1)?.hull(arg(2)?))
             }
