@@ -335,47 +335,38 @@ fn check_source(
             .map_err(|e| TestCaseError::fail(format!("JIT eval: {e}\n{source}")))?;
         let fast_outputs = jit_outputs(&fast, module, params, &us, &vs)
             .map_err(|e| TestCaseError::fail(format!("fast JIT eval: {e}\n{source}")))?;
-        for i in 0..n {
-            let got = fast_outputs[i];
-            for k in 0..6 {
-                if close(got[k], want[i][k]) {
-                    continue;
-                }
-                if reference.jumps(us[i], vs[i], k) {
-                    stats(|s| s.excused_jumps += 1);
-                    continue;
-                }
-                let spread = reference.spread(us[i], vs[i], k);
-                if got[k].is_finite() && (got[k] - want[i][k]).abs() <= 2.0 * spread {
-                    stats(|s| s.fast_ill_conditioned += 1);
-                    continue;
-                }
-                return Err(TestCaseError::fail(format!(
-                    "fast JIT {} = {} but the interpreter says {} (its spread {spread}) {}",
-                    NAMES[k],
-                    got[k],
-                    want[i][k],
-                    context(i)
-                )));
-            }
-        }
-        for i in 0..n {
-            let got = outputs[i];
-            for k in 0..6 {
-                if !close(got[k], want[i][k]) {
+        // The fast flavour may also differ by what the interpreter itself
+        // moves when u or v moves by an ulp or two (counted).
+        for (flavour, got, fast) in [("JIT", &outputs, false), ("fast JIT", &fast_outputs, true)] {
+            for i in 0..n {
+                for k in 0..6 {
+                    if close(got[i][k], want[i][k]) {
+                        continue;
+                    }
                     if reference.jumps(us[i], vs[i], k) {
                         stats(|s| s.excused_jumps += 1);
                         continue;
                     }
+                    let spread = fast.then(|| reference.spread(us[i], vs[i], k));
+                    if let Some(spread) = spread
+                        && got[i][k].is_finite()
+                        && (got[i][k] - want[i][k]).abs() <= 2.0 * spread
+                    {
+                        stats(|s| s.fast_ill_conditioned += 1);
+                        continue;
+                    }
+                    let spread = spread.map_or(String::new(), |s| format!(" (its spread {s})"));
                     return Err(TestCaseError::fail(format!(
-                        "JIT {} = {} but the interpreter says {} {}",
+                        "{flavour} {} = {} but the interpreter says {}{spread} {}",
                         NAMES[k],
-                        got[k],
+                        got[i][k],
                         want[i][k],
                         context(i)
                     )));
                 }
             }
+        }
+        for i in 0..n {
             if !close(h[i], want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
                 return Err(TestCaseError::fail(format!(
                     "JIT height = {} but the interpreter says {} {}",
