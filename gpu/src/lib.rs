@@ -93,6 +93,21 @@ impl<'a> Bound<'a> {
     }
 }
 
+/// A private directory (mode 0700) for `XDG_RUNTIME_DIR`, which the Vulkan
+/// loader and Mesa warn about when it is unset; `None` when it is set
+/// already or the directory cannot be made. Setting the variable is left to
+/// the caller: it must happen before any thread reads the environment.
+pub fn private_runtime_dir() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("wrinkle-xdg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).ok()?;
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).ok()?;
+    Some(dir)
+}
+
 /// Opens an adapter for a test, or says why the test is skipped: `Ok(None)`
 /// when there is no adapter (after printing that the test is skipped),
 /// except under `CI=true`, where a missing adapter is an error, as is any
@@ -215,7 +230,11 @@ impl Gpu {
                 )));
             }
         }
-        let groups = resources.iter().map(|b| b.group + 1).max().unwrap_or(0);
+        let groups = resources
+            .iter()
+            .map(|b| b.group.saturating_add(1))
+            .max()
+            .unwrap_or(0);
         if groups > limits.max_bind_groups {
             return Err(GpuError::Limits(format!(
                 "{groups} bind groups, the adapter allows {}",

@@ -14,13 +14,7 @@ pub use wrinkle_gpu::{Bound, Gpu, Resource};
 fn set_runtime_dir() {
     static DONE: OnceLock<()> = OnceLock::new();
     DONE.get_or_init(|| {
-        if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
-            return;
-        }
-        let dir = std::env::temp_dir().join(format!("wrinkle-xdg-{}", std::process::id()));
-        if std::fs::create_dir_all(&dir).is_ok() {
-            use std::os::unix::fs::PermissionsExt;
-            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        if let Some(dir) = wrinkle_gpu::private_runtime_dir() {
             // SAFETY: set once, under a OnceLock, before wgpu reads the environment.
             unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
         }
