@@ -9,6 +9,7 @@
 
 pub mod autodiff;
 pub mod opt;
+pub mod unroll;
 
 #[cfg(test)]
 pub(crate) mod test_util;

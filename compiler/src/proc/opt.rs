@@ -97,26 +97,31 @@ pub fn try_optimize(f: &Function) -> Result<Function, OptError> {
 /// literals, args, params and constant vectors (splats and composes of
 /// literals), which cost nothing at run time.
 pub fn op_count(f: &Function) -> usize {
-    fn count(block: &Block, f: &Function) -> usize {
-        block
-            .iter()
-            .map(|s| match s {
-                Stmt::Eval(id) => usize::from(!is_free(f, *id)),
-                Stmt::Store { .. } => 0,
-                Stmt::If { accept, reject, .. } => count(accept, f) + count(reject, f),
-                Stmt::Loop { body, .. } => count(body, f),
-            })
-            .sum()
-    }
-    count(&f.body, f)
+    op_count_in(&f.body, &f.exprs)
 }
 
-fn is_free(f: &Function, id: ExprId) -> bool {
+/// [`op_count`] of one block (at any depth) whose expressions live in `exprs`.
+pub(crate) fn op_count_in(block: &Block, exprs: &[Expr]) -> usize {
+    block
+        .iter()
+        .map(|s| match s {
+            Stmt::Eval(id) => usize::from(!is_free(exprs, *id)),
+            Stmt::Store { .. } => 0,
+            Stmt::If { accept, reject, .. } => {
+                op_count_in(accept, exprs) + op_count_in(reject, exprs)
+            }
+            Stmt::Loop { body, .. } => op_count_in(body, exprs),
+        })
+        .sum()
+}
+
+fn is_free(exprs: &[Expr], id: ExprId) -> bool {
     let is_literal = |id: &ExprId| {
-        f.expr(*id)
+        exprs
+            .get(id.index())
             .is_some_and(|e| matches!(e.kind, ExprKind::Literal(_)))
     };
-    match f.expr(id).map(|e| &e.kind) {
+    match exprs.get(id.index()).map(|e| &e.kind) {
         Some(ExprKind::Splat(s)) => is_literal(s),
         Some(ExprKind::Compose(parts)) => parts.iter().all(is_literal),
         Some(kind) => is_leaf(kind),
@@ -1073,7 +1078,7 @@ struct Compactor<'a> {
     local_used: Vec<bool>,
 }
 
-fn compact(f: &mut Function) -> Result<(), OptError> {
+pub(crate) fn compact(f: &mut Function) -> Result<(), OptError> {
     let mut c = Compactor {
         old: &f.exprs,
         new_id: vec![None; f.exprs.len()],

@@ -21,12 +21,13 @@ mod range;
 mod translate;
 mod uniform;
 
+use std::borrow::Cow;
 use std::fmt;
 
 use cranelift_codegen::ir::{self as clif, AbiParam, Signature, types};
 use cranelift_codegen::isa::{CallConv, TargetFrontendConfig};
 
-use crate::ir;
+use crate::{ir, proc};
 
 pub use translate::FunctionTranslator;
 
@@ -107,9 +108,27 @@ pub fn translate_function(
     // IR is a typed error rather than a Cranelift verifier failure.
     crate::valid::validate_function(function)
         .map_err(|e| ClifError::new(format!("invalid IR: {e}")))?;
+    let function = prepare(function);
+    if let Cow::Owned(unrolled) = &function {
+        crate::valid::validate_function(unrolled)
+            .map_err(|e| ClifError::new(format!("IR broken by unrolling: {e}")))?;
+    }
     let mut ctx = cranelift_frontend::FunctionBuilderContext::new();
     let builder = cranelift_frontend::FunctionBuilder::new(target, &mut ctx);
-    FunctionTranslator::new(builder, function, params, features)?.translate(frontend)
+    FunctionTranslator::new(builder, &function, params, features)?.translate(frontend)
+}
+
+/// The form of `function` this back end lowers: short constant-trip loops
+/// unrolled ([`proc::unroll`]) and the copies re-optimised, which folds
+/// their counters. Bit-identical results, fewer instructions per point.
+pub fn prepare(function: &ir::Function) -> Cow<'_, ir::Function> {
+    match proc::unroll::unroll_loops(function, proc::unroll::UnrollLimits::NATIVE) {
+        Some(mut unrolled) => {
+            proc::optimize(&mut unrolled);
+            Cow::Owned(unrolled)
+        }
+        None => Cow::Borrowed(function),
+    }
 }
 
 #[cfg(test)]
