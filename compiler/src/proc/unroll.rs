@@ -42,6 +42,9 @@ pub struct UnrollLimits {
     /// The most operations (as [`crate::proc::op_count`] counts them) an
     /// unrolled loop may have: trips × the operations of its body.
     pub max_ops: usize,
+    /// The most operations unrolling may add to one function in all, so a
+    /// program of many small loops cannot multiply its own size.
+    pub max_growth: usize,
 }
 
 impl UnrollLimits {
@@ -50,9 +53,12 @@ impl UnrollLimits {
     /// (`height_grad`) only its inner 3×3 slice does, which measured faster
     /// than unrolling all 27 cells (6.8 against 6.1 M evals/s, 2.5 with no
     /// unrolling) and compiles in 6 ms instead of 10.
+    /// The growth bound is far above what the examples use (rock's albedo
+    /// grows by about 500 operations).
     pub const NATIVE: UnrollLimits = UnrollLimits {
         max_trips: 32,
         max_ops: 640,
+        max_growth: 16_384,
     };
 }
 
@@ -66,6 +72,7 @@ pub fn unroll_loops(f: &Function, limits: UnrollLimits) -> Option<Function> {
         exprs: &mut out.exprs,
         limits,
         unrolled: 0,
+        growth_left: limits.max_growth,
     };
     out.body = unroller.block(body);
     if unroller.unrolled == 0 {
@@ -82,6 +89,8 @@ struct Unroller<'a> {
     limits: UnrollLimits,
     /// Loops unrolled so far.
     unrolled: usize,
+    /// Operations unrolling may still add (see [`UnrollLimits::max_growth`]).
+    growth_left: usize,
 }
 
 impl Unroller<'_> {
@@ -133,7 +142,7 @@ impl Unroller<'_> {
     /// The counter's values, one per iteration, when the loop may be
     /// unrolled.
     fn trips(
-        &self,
+        &mut self,
         start: ExprId,
         end: ExprId,
         body: &Block,
@@ -146,13 +155,19 @@ impl Unroller<'_> {
         let first = int(start)?;
         let trips = (int(end)? - first).clamp(0, MAX_LOOP_ITERATIONS);
         let ops = op_count_in(body, self.exprs);
-        let fits = usize::try_from(trips).is_ok_and(|t| {
-            t <= self.limits.max_trips && t.saturating_mul(ops) <= self.limits.max_ops
-        });
+        let trips_usize = usize::try_from(trips).ok()?;
+        let growth = trips_usize.saturating_sub(1).saturating_mul(ops);
+        let fits = trips_usize <= self.limits.max_trips
+            && trips_usize.saturating_mul(ops) <= self.limits.max_ops
+            && growth <= self.growth_left;
         let first = i32::try_from(first).ok()?;
         let last = i32::try_from(i64::from(first) + trips).ok()?;
         let worth = reads(body, counter, self.exprs) && !has_loop(body);
-        (fits && worth && !stores_to(body, counter)).then_some(first..last)
+        if !(fits && worth && !stores_to(body, counter)) {
+            return None;
+        }
+        self.growth_left -= growth;
+        Some(first..last)
     }
 
     /// Appends one iteration: the counter's store, then a copy of `body`

@@ -181,15 +181,43 @@ fn the_limits_bound_the_unrolled_size() {
     );
     let tight = UnrollLimits {
         max_trips: 7,
-        max_ops: 10_000,
+        ..UnrollLimits::NATIVE
     };
     assert!(unroll_loops(&m.height, tight).is_none(), "8 trips > 7");
     let small = UnrollLimits {
-        max_trips: 32,
         max_ops: 8,
+        ..UnrollLimits::NATIVE
     };
     assert!(unroll_loops(&m.height, small).is_none(), "8 × ops > 8");
     let g = unrolled(&m.height).expect("fits the native limits");
     assert_eq!(loops(&g.body), 0);
     assert!(op_count_in(&g.body, &g.exprs) <= UnrollLimits::NATIVE.max_ops);
+}
+
+#[test]
+fn many_small_loops_grow_the_function_only_within_its_budget() {
+    let loops_src: String = (0..40)
+        .map(|k| format!("for i in 0..16 {{ t += sin(u * float(i) + {k}.0); }}\n"))
+        .collect();
+    let m = module(&format!(
+        "fn height(u: float, v: float) -> float {{
+             var t = v;
+             {loops_src}
+             return t;
+         }}"
+    ));
+    let before = op_count_in(&m.height.body, &m.height.exprs);
+    let budget = UnrollLimits {
+        max_growth: 300,
+        ..UnrollLimits::NATIVE
+    };
+    let g = unroll_loops(&m.height, budget).expect("some loops unroll");
+    let left = loops(&g.body);
+    assert!(left > 0 && left < 40, "{left} of 40 loops left");
+    let grown = op_count_in(&g.body, &g.exprs) - before;
+    assert!(grown <= 300, "grew by {grown}");
+    assert_same_bits(&m.height, &g, &ParamValues::defaults(&m));
+    // The native budget takes all forty.
+    let all = unroll_loops(&m.height, UnrollLimits::NATIVE).expect("unrolls");
+    assert_eq!(loops(&all.body), 0);
 }
