@@ -91,17 +91,23 @@ impl<'a> Emit<'a> {
         self.b.switch_to_block(join);
     }
 
-    /// A splatted constant, built once per kernel call in the preheader.
+    /// A splatted constant, emitted in the preheader.
     ///
     /// Cranelift's egraph re-places pure values at their uses and hoists an
     /// argument-less constant only one loop level above its use, which
     /// drags every computation reading it into the outer loop of a nested
     /// pair (a perlin warp before voronoi's 3×3 loop would rerun on every
     /// row). Deriving each constant from a runtime zero (`n >> 63`) gives it
-    /// an argument defined outside all loops, so it and everything computed
-    /// from it stay where the IR evaluates them. f64 constants (read only
-    /// inside the wide transcendental kernels, always together with a lane
-    /// value) stay plain: built the same way, the sin accuracy test failed.
+    /// an argument defined outside all loops, so everything computed from
+    /// it stays where the IR evaluates it. The constant itself is still
+    /// rebuilt one level above its use, since Cranelift rematerialises the
+    /// scalar `iconst`: a constant read inside a loop nested in the point
+    /// loop (fbm's octaves) costs five instructions per four points, ~4%
+    /// of fbm. Passing the scalars in as preheader block parameters moves
+    /// them out but measured no faster (BENCHMARKS.md). f64 constants (read
+    /// only inside the wide transcendental kernels, always together with a
+    /// lane value) stay plain: built the same way, the sin accuracy test
+    /// failed.
     fn splat_const(&mut self, key: ConstKey) -> Value {
         if let Some(v) = self.consts.get(&key) {
             return *v;
