@@ -16,9 +16,13 @@
 //!   way (`u != pow(u, u)` for u < 0): WGSL lets implementations assume
 //!   there are no infinities or NaNs;
 //! - for the renderer's fast-math JIT (`JitOptions::FAST`, f32 `sin`/`cos`/
-//!   `exp` within 1.6 ulp) only, a value off by at most twice what the
+//!   `exp` within 1.6 ulp), a value off by at most twice what the
 //!   interpreter's own output moves when u or v moves by 1–2 ulps (the
-//!   program's conditioning, as in `runtime/tests/jit_shaders.rs`).
+//!   program's conditioning, as in `runtime/tests/jit_shaders.rs`); the
+//!   same for the precise JIT, but only in programs that call `tan`, the
+//!   inverse trigonometric or the hyperbolic functions, whose kernels are
+//!   f32 ones in both flavours (`regressions/diff-4be7f6cf7c0cdf09.bump`:
+//!   a 1-ulp difference in `tanh` became 1.2e-6 in F_u).
 //!
 //! 256 programs by default; `WRINKLE_DIFF_CASES=5000 cargo test --test
 //! differential` runs more, `PROPTEST_RNG_SEED=N` another seed. Without a
@@ -71,6 +75,10 @@ struct Stats {
     excused_jumps: usize,
     /// Fast-JIT values excused by the program's conditioning.
     fast_ill_conditioned: usize,
+    /// Precise-JIT values excused the same way, in programs that call a
+    /// function whose precise kernel is still an f32 one (see
+    /// [`uses_f32_kernels`]).
+    precise_ill_conditioned: usize,
     fd_checked: usize,
     fd_not_smooth: usize,
     rejected_limits: usize,
@@ -81,6 +89,31 @@ struct Stats {
     slowest: f64,
     /// Seconds spent compiling, in the JIT, in the interpreter, on the GPU.
     seconds: [f64; 4],
+}
+
+/// Whether `module` calls a function whose precise JIT kernel is an f32
+/// polynomial (≤ 3.1 ulp, docs/language.md §6) rather than a correctly
+/// rounded one. The interpreter's libm is not correctly rounded either
+/// (glibc's `tanhf` was 0.59 ulp off where the JIT's was 0.41), so at an
+/// ill-conditioned point the two may differ by what one ulp there becomes.
+fn uses_f32_kernels(module: &Module) -> bool {
+    use wrinkle_compiler::ir::{Builtin as B, ExprKind};
+    let functions = [
+        Some(&module.height),
+        Some(&module.height_grad),
+        module.albedo.as_ref(),
+    ];
+    functions.into_iter().flatten().any(|f| {
+        f.exprs.iter().any(|e| {
+            matches!(
+                e.kind,
+                ExprKind::Builtin(
+                    B::Tan | B::Asin | B::Acos | B::Atan | B::Atan2 | B::Sinh | B::Cosh | B::Tanh,
+                    _
+                )
+            )
+        })
+    })
 }
 
 fn timed<R>(phase: usize, f: impl FnOnce() -> R) -> R {
@@ -336,7 +369,9 @@ fn check_source(
         let fast_outputs = jit_outputs(&fast, module, params, &us, &vs)
             .map_err(|e| TestCaseError::fail(format!("fast JIT eval: {e}\n{source}")))?;
         // The fast flavour may also differ by what the interpreter itself
-        // moves when u or v moves by an ulp or two (counted).
+        // moves when u or v moves by an ulp or two (counted), and so may
+        // the precise one where the program calls an f32 kernel.
+        let approximate = uses_f32_kernels(module);
         for (flavour, got, fast) in [("JIT", &outputs, false), ("fast JIT", &fast_outputs, true)] {
             for i in 0..n {
                 for k in 0..6 {
@@ -347,12 +382,16 @@ fn check_source(
                         stats(|s| s.excused_jumps += 1);
                         continue;
                     }
-                    let spread = fast.then(|| reference.spread(us[i], vs[i], k));
+                    let spread = (fast || approximate).then(|| reference.spread(us[i], vs[i], k));
                     if let Some(spread) = spread
                         && got[i][k].is_finite()
                         && (got[i][k] - want[i][k]).abs() <= 2.0 * spread
                     {
-                        stats(|s| s.fast_ill_conditioned += 1);
+                        if fast {
+                            stats(|s| s.fast_ill_conditioned += 1);
+                        } else {
+                            stats(|s| s.precise_ill_conditioned += 1);
+                        }
                         continue;
                     }
                     let spread = spread.map_or(String::new(), |s| format!(" (its spread {s})"));
@@ -367,7 +406,12 @@ fn check_source(
             }
         }
         for i in 0..n {
-            if !close(h[i], want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
+            if !close(h[i], want[i][0])
+                && !reference.jumps(us[i], vs[i], 0)
+                && !(approximate
+                    && h[i].is_finite()
+                    && (h[i] - want[i][0]).abs() <= 2.0 * reference.spread(us[i], vs[i], 0))
+            {
                 return Err(TestCaseError::fail(format!(
                     "JIT height = {} but the interpreter says {} {}",
                     h[i],
