@@ -406,18 +406,19 @@ fn check_source(
             }
         }
         for i in 0..n {
-            if !close(h[i], want[i][0])
-                && !reference.jumps(us[i], vs[i], 0)
-                && !(approximate
+            if !close(h[i], want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
+                let ill_conditioned = approximate
                     && h[i].is_finite()
-                    && (h[i] - want[i][0]).abs() <= 2.0 * reference.spread(us[i], vs[i], 0))
-            {
-                return Err(TestCaseError::fail(format!(
-                    "JIT height = {} but the interpreter says {} {}",
-                    h[i],
-                    want[i][0],
-                    context(i)
-                )));
+                    && (h[i] - want[i][0]).abs() <= 2.0 * reference.spread(us[i], vs[i], 0);
+                if !ill_conditioned {
+                    return Err(TestCaseError::fail(format!(
+                        "JIT height = {} but the interpreter says {} {}",
+                        h[i],
+                        want[i][0],
+                        context(i)
+                    )));
+                }
+                stats(|s| s.precise_ill_conditioned += 1);
             }
             let interp_height = reference.height(us[i], vs[i]);
             if !close(interp_height, want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
