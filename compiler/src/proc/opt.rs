@@ -347,7 +347,7 @@ fn simplify(f: &mut Function) {
 }
 
 /// Locals a block may store (loop counters included).
-fn stored_locals(block: &Block, out: &mut Vec<LocalId>) {
+pub(crate) fn stored_locals(block: &Block, out: &mut Vec<LocalId>) {
     for s in block {
         match s {
             Stmt::Eval(_) => {}

@@ -31,7 +31,7 @@ use crate::ir::{
     Block, Expr, ExprId, ExprKind, Function, Literal, LocalId, MAX_LOOP_ITERATIONS, Span, Stmt,
     Type,
 };
-use crate::proc::opt::{compact, op_count_in};
+use crate::proc::opt::{compact, op_count_in, stored_locals};
 use crate::proc::try_map_operands;
 
 /// How much unrolling is allowed.
@@ -140,7 +140,8 @@ impl Unroller<'_> {
     }
 
     /// The counter's values, one per iteration, when the loop may be
-    /// unrolled.
+    /// unrolled; its growth is then taken from the budget (the caller
+    /// always unrolls such a loop).
     fn trips(
         &mut self,
         start: ExprId,
@@ -301,11 +302,9 @@ fn any_stmt(block: &Block, test: &impl Fn(&Stmt) -> bool) -> bool {
 
 /// Whether `block` (at any depth) assigns `local`.
 fn stores_to(block: &Block, local: LocalId) -> bool {
-    any_stmt(block, &|s| match s {
-        Stmt::Store { local: l, .. } => *l == local,
-        Stmt::Loop { counter, .. } => *counter == local,
-        _ => false,
-    })
+    let mut stored = Vec::new();
+    stored_locals(block, &mut stored);
+    stored.contains(&local)
 }
 
 /// Whether `block` (at any depth) reads `local`.
