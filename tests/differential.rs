@@ -91,6 +91,13 @@ struct Stats {
     seconds: [f64; 4],
 }
 
+/// The conditioning excuse: `got` is finite and off from `want` by at most
+/// twice `spread`, what the interpreter's own output moves when u or v
+/// moves by 1–2 ulps.
+fn within_conditioning(got: f32, want: f32, spread: f32) -> bool {
+    got.is_finite() && (got - want).abs() <= 2.0 * spread
+}
+
 /// Whether `module` calls a function whose precise JIT kernel is an f32
 /// polynomial (≤ 3.1 ulp, docs/language.md §6) rather than a correctly
 /// rounded one. The interpreter's libm is not correctly rounded either
@@ -384,8 +391,7 @@ fn check_source(
                     }
                     let spread = (fast || approximate).then(|| reference.spread(us[i], vs[i], k));
                     if let Some(spread) = spread
-                        && got[i][k].is_finite()
-                        && (got[i][k] - want[i][k]).abs() <= 2.0 * spread
+                        && within_conditioning(got[i][k], want[i][k], spread)
                     {
                         if fast {
                             stats(|s| s.fast_ill_conditioned += 1);
@@ -408,8 +414,7 @@ fn check_source(
         for i in 0..n {
             if !close(h[i], want[i][0]) && !reference.jumps(us[i], vs[i], 0) {
                 let ill_conditioned = approximate
-                    && h[i].is_finite()
-                    && (h[i] - want[i][0]).abs() <= 2.0 * reference.spread(us[i], vs[i], 0);
+                    && within_conditioning(h[i], want[i][0], reference.spread(us[i], vs[i], 0));
                 if !ill_conditioned {
                     return Err(TestCaseError::fail(format!(
                         "JIT height = {} but the interpreter says {} {}",
