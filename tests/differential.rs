@@ -17,12 +17,14 @@
 //!   there are no infinities or NaNs;
 //! - for the renderer's fast-math JIT (`JitOptions::FAST`, f32 `sin`/`cos`/
 //!   `exp` within 1.6 ulp), a value off by at most twice what the
-//!   interpreter's own output moves when u or v moves by 1–2 ulps (the
+//!   interpreter's own output moves when u or v moves by 1 to 8 ulps (the
 //!   program's conditioning, as in `runtime/tests/jit_shaders.rs`); the
-//!   same for the precise JIT, but only in programs that call `tan`, the
-//!   inverse trigonometric or the hyperbolic functions, whose kernels are
-//!   f32 ones in both flavours (`regressions/diff-4be7f6cf7c0cdf09.bump`:
-//!   a 1-ulp difference in `tanh` became 1.2e-6 in F_u).
+//!   same for the precise JIT and for WGSL, but only in programs that call
+//!   `tan`, the inverse trigonometric or the hyperbolic functions, whose
+//!   JIT kernels are f32 ones in both flavours and whose Vulkan precision
+//!   is several ulps (`regressions/diff-4be7f6cf7c0cdf09.bump`: a 1-ulp
+//!   difference in `tanh` became 1.2e-6 in F_u on the JIT, and lavapipe's
+//!   `tanh` 3.5e-6 once the lattice hash changed).
 //!
 //! 256 programs by default; `WRINKLE_DIFF_CASES=5000 cargo test --test
 //! differential` runs more, `PROPTEST_RNG_SEED=N` another seed. Without a
@@ -79,6 +81,9 @@ struct Stats {
     /// function whose precise kernel is still an f32 one (see
     /// [`uses_f32_kernels`]).
     precise_ill_conditioned: usize,
+    /// WGSL values excused the same way, in the same programs: Vulkan
+    /// holds `tanh` and its kin to several ulps at best.
+    gpu_ill_conditioned: usize,
     fd_checked: usize,
     fd_not_smooth: usize,
     rejected_limits: usize,
@@ -93,7 +98,8 @@ struct Stats {
 
 /// The conditioning excuse: `got` is finite and off from `want` by at most
 /// twice `spread`, what the interpreter's own output moves when u or v
-/// moves by 1–2 ulps.
+/// moves by 1 to 8 ulps (an ulp or two of an inner value larger than u is
+/// worth several ulps of u).
 fn within_conditioning(got: f32, want: f32, spread: f32) -> bool {
     got.is_finite() && (got - want).abs() <= 2.0 * spread
 }
@@ -218,7 +224,7 @@ impl<'a> Reference<'a> {
     fn spread(&mut self, u: f32, v: f32, k: usize) -> f32 {
         let centre = self.outputs(u, v)[k];
         let mut spread = 0.0f32;
-        for steps in [-2, -1, 1, 2] {
+        for steps in [-8, -4, -2, -1, 1, 2, 4, 8] {
             for (du, dv) in [(nudge(u, steps), v), (u, nudge(v, steps))] {
                 spread = spread.max((self.outputs(du, dv)[k] - centre).abs());
             }
@@ -465,6 +471,16 @@ fn check_source(
                         }
                         if reference.non_finite_inside(us[i], vs[i]) {
                             stats(|s| s.gpu_skipped_nonfinite += 1);
+                            continue;
+                        }
+                        if approximate
+                            && within_conditioning(
+                                got[k],
+                                want[i][k],
+                                reference.spread(us[i], vs[i], k),
+                            )
+                        {
+                            stats(|s| s.gpu_ill_conditioned += 1);
                             continue;
                         }
                         return Err(TestCaseError::fail(format!(

@@ -916,9 +916,12 @@ fn sample(
                 }
             }
             chain_values.push(now);
-            // Every tenth point: five nearly independent gradients per chain.
+            // Five gradients per chain, each at a point of its own: the
+            // chain's points share their position within the cell, so their
+            // gradient directions are far from independent.
             if gradients && k % 10 == 0 {
-                let g = e.grad(u, v);
+                let (gu, gv) = (rng.uniform(-200.0, 200.0), rng.uniform(-200.0, 200.0));
+                let g = e.grad(gu as f32, gv as f32);
                 out.angles.push((g[2] as f64).atan2(g[1] as f64));
             }
         }
@@ -1127,8 +1130,13 @@ fn check_isotropy(expect: &Expect, angles: &[f64]) -> Vec<String> {
     failures
 }
 
+/// 60,000 points in chains of 50: neighbouring pairs in a chain share a
+/// value, so the lag-one correlation has fewer independent samples than
+/// pairs, and 20,000 points left the 0.05 band only about three standard
+/// errors wide (perlin 2D missed it by 0.006 on one axis with one hash,
+/// where 2 M independent pairs give −0.135 on both).
 fn check_noise_statistics(dim: Dim, call: &str, expect: Expect, seed: u64) -> Vec<String> {
-    let s = sample(dim, call, None, true, 20_000, seed);
+    let s = sample(dim, call, None, true, 60_000, seed);
     let mut failures = check_channel(&expect, &s.values[0], &s.neighbours[0]);
     failures.extend(check_isotropy(&expect, &s.angles));
     failures
@@ -1271,7 +1279,7 @@ fn worley_statistics() {
 
 /// fbm, ridged and turbulence with 4 octaves in 2D (rows of docs/prelude.md's
 /// table) over 6,000 points (12 perlins each). Their range also follows
-/// from perlin's (20,000 points above) and the octave sums (checked exactly
+/// from perlin's (60,000 points above) and the octave sums (checked exactly
 /// in `fractals_are_their_documented_octave_sums`).
 #[test]
 fn fractal_statistics_2d() {

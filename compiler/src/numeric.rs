@@ -60,32 +60,42 @@ pub fn float_sign(x: f32) -> f32 {
     }
 }
 
-/// One round of the lattice hash: a PCG-style LCG step followed by an
-/// xorshift–multiply output permutation with *fixed* shifts (PCG proper uses a
-/// data-dependent shift, which SIMD lanes cannot do cheaply).
-pub fn hash_round(x: u32) -> u32 {
-    let s = x.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+/// The lattice hash's output permutation: PCG's xorshift–multiply idea with
+/// *fixed* shifts (PCG proper shifts by a data-dependent amount, which SIMD
+/// lanes cannot do cheaply), in the two-multiply form of Wellons'
+/// `lowbias32`. A bijection of `u32` with full avalanche.
+pub const fn hash_permute(s: u32) -> u32 {
     let w = (s ^ (s >> 16)).wrapping_mul(0x7feb_352d);
     let w = (w ^ (w >> 15)).wrapping_mul(0x846c_a68b);
     w ^ (w >> 16)
 }
 
-/// The starting state of hash channel `c` (0, 1 or 2): `hash_round` of a
-/// channel-specific seed. Back ends may use these as constants.
-pub const HASH_SEEDS: [u32; 3] = [0x2c1b_3c6d, 0x297a_2d39, 0x3a8d_4e5f];
+/// The odd multiplier of each lattice axis (x, y, z). The state below is
+/// linear in the cell, so it repeats along the vectors it maps to 0 (mod
+/// 2³²); these were picked, from random odd triples, for the longest such
+/// vectors: 52,281 cells on the shortest pair of axes (x, y) and 1,607
+/// cells in 3D. `docs/language.md` (Hashes) states the consequence.
+pub const HASH_AXES: [u32; 3] = [0x04f6_9ec3, 0xeefc_a33f, 0x859e_55f9];
 
-pub fn hash_seed(channel: usize) -> u32 {
-    hash_round(HASH_SEEDS.get(channel).copied().unwrap_or(0))
+/// The starting state for a point of `dims` coordinates (1 to 3) and output
+/// channel `channel` (0 to 2): distinct for every pair, so `hash(x)`,
+/// `hash(vec2(x, 0))` and the channels of `hash3` are unrelated.
+pub const fn hash_seed(dims: usize, channel: usize) -> u32 {
+    let index = (dims.saturating_sub(1) * 3 + channel) as u32;
+    hash_permute(0x2c1b_3c6d_u32.wrapping_add(index.wrapping_mul(0x9e37_79b9)))
 }
 
-/// The integer hash of a lattice point for one output channel:
-/// `h = seed(c); for each coordinate k: h = hash_round(h ^ k)`.
+/// The integer hash of a lattice point for one output channel: a PCG-style
+/// linear state, `seed + Σ k_i · HASH_AXES[i]` (wrapping), through the output
+/// permutation. The state is shared by every channel up to its seed, and the
+/// products by every lattice corner with the same coordinate, so a noise's
+/// corners cost one permutation each.
 pub fn lattice_hash(cell: &[i32], channel: usize) -> u32 {
-    let mut h = hash_seed(channel);
-    for &k in cell {
-        h = hash_round(h ^ (k as u32));
+    let mut state = hash_seed(cell.len(), channel);
+    for (&k, &axis) in cell.iter().zip(&HASH_AXES) {
+        state = state.wrapping_add((k as u32).wrapping_mul(axis));
     }
-    h
+    hash_permute(state)
 }
 
 /// Maps a hash to [0, 1) exactly: the top 24 bits as a fraction.
@@ -155,5 +165,84 @@ mod tests {
         assert!((mean - 0.5).abs() < 0.05, "mean {mean}");
         // The same cell hashes the same wherever inside it the point lies.
         assert_eq!(hash_point(&[2.1, -3.9], 1), hash_point(&[2.9, -3.0001], 1));
+    }
+    /// The inverse of an odd `a` mod 2³² (Newton's iteration).
+    fn inverse(a: u32) -> u32 {
+        let mut x = a;
+        for _ in 0..5 {
+            x = x.wrapping_mul(2u32.wrapping_sub(a.wrapping_mul(x)));
+        }
+        x
+    }
+
+    /// The linear state repeats only along long lattice vectors: none with
+    /// all components within ±1000 maps to 0 in 3D, nor any within ±30000
+    /// on a pair of axes (the search solves for the last component).
+    #[test]
+    fn hash_state_has_no_short_period() {
+        let [kx, ky, kz] = HASH_AXES;
+        for (k0, k1) in [(kx, ky), (kx, kz), (ky, kz)] {
+            let inv = inverse(k1);
+            for a in 1..=30_000i32 {
+                let b = (a as u32).wrapping_mul(k0).wrapping_neg().wrapping_mul(inv) as i32;
+                assert!(b.unsigned_abs() > 30_000, "period ({a}, {b})");
+            }
+        }
+        let inv = inverse(kz);
+        for a in 0..=1000i32 {
+            for b in -1000..=1000i32 {
+                let partial = (a as u32)
+                    .wrapping_mul(kx)
+                    .wrapping_add((b as u32).wrapping_mul(ky));
+                let c = partial.wrapping_neg().wrapping_mul(inv) as i32;
+                assert!(
+                    (a == 0 && b == 0) || c.unsigned_abs() > 1000,
+                    "period ({a}, {b}, {c})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn hash_seeds_differ_by_dimension_and_channel() {
+        let mut seeds: Vec<u32> = (1..=3)
+            .flat_map(|dims| (0..3).map(move |c| hash_seed(dims, c)))
+            .collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), 9);
+        assert_ne!(hash_point(&[5.5], 1), hash_point(&[5.5, 0.0], 1));
+        assert_ne!(hash_point(&[5.5, 2.0], 1), hash_point(&[5.5, 2.0, 0.0], 1));
+    }
+
+    /// Neighbouring cells and channels share no bits: over a 200×200
+    /// block each output bit flips between neighbours (or between channels)
+    /// with probability 1/2 within sampling error.
+    #[test]
+    fn hash_avalanches_between_neighbours() {
+        let mut flips = [[0u32; 32]; 3];
+        let mut n = 0u32;
+        for y in -100..100 {
+            for x in -100..100 {
+                let h = lattice_hash(&[x, y, 7], 0);
+                let pairs = [
+                    lattice_hash(&[x + 1, y, 7], 0),
+                    lattice_hash(&[x, y, 8], 0),
+                    lattice_hash(&[x, y, 7], 1),
+                ];
+                for (count, other) in flips.iter_mut().zip(pairs) {
+                    for (bit, c) in count.iter_mut().enumerate() {
+                        *c += ((h ^ other) >> bit) & 1;
+                    }
+                }
+                n += 1;
+            }
+        }
+        for count in &flips {
+            for &c in count {
+                let p = f64::from(c) / f64::from(n);
+                assert!((p - 0.5).abs() < 0.01, "bit flips with p = {p}");
+            }
+        }
     }
 }

@@ -597,26 +597,31 @@ def cross(a, b):
 
 
 # -------------------------------------------------------------------- hashing
-# A port of compiler/src/numeric.rs (hash_round, HASH_SEEDS, lattice_hash).
+# A port of compiler/src/numeric.rs (hash_permute, HASH_AXES, hash_seed,
+# lattice_hash).
 
 M32 = 0xFFFFFFFF
 
 
-def hash_round(x):
-    s = (x * 747796405 + 2891336453) & M32
+def hash_permute(s):
     w = ((s ^ (s >> 16)) * 0x7FEB352D) & M32
     w = ((w ^ (w >> 15)) * 0x846CA68B) & M32
     return w ^ (w >> 16)
 
 
-HASH_SEEDS = [0x2C1B3C6D, 0x297A2D39, 0x3A8D4E5F]
+HASH_AXES = [0x04F69EC3, 0xEEFCA33F, 0x859E55F9]
+
+
+def hash_seed(dims, channel):
+    index = (dims - 1) * 3 + channel
+    return hash_permute((0x2C1B3C6D + index * 0x9E3779B9) & M32)
 
 
 def lattice_hash(cell, channel):
-    h = hash_round(HASH_SEEDS[channel])
-    for k in cell:
-        h = hash_round(h ^ (k & M32))
-    return h
+    state = hash_seed(len(cell), channel)
+    for k, axis in zip(cell, HASH_AXES):
+        state = (state + (k & M32) * axis) & M32
+    return hash_permute(state)
 
 
 def hash_point(p, channels):

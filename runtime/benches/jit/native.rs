@@ -5,20 +5,25 @@
 //! rotation and feature points); params are their defaults, as constants.
 //! `jit.rs` checks every function against the JIT before timing it.
 
-/// One round of the lattice hash (`numeric::hash_round`).
-const fn hash_round(x: u32) -> u32 {
-    let s = x.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+/// The lattice hash's output permutation (`numeric::hash_permute`).
+#[inline]
+const fn permute(s: u32) -> u32 {
     let w = (s ^ (s >> 16)).wrapping_mul(0x7feb_352d);
     let w = (w ^ (w >> 15)).wrapping_mul(0x846c_a68b);
     w ^ (w >> 16)
 }
 
-/// `numeric::hash_seed` of channels 0, 1, 2.
-const SEEDS: [u32; 3] = [
-    hash_round(0x2c1b_3c6d),
-    hash_round(0x297a_2d39),
-    hash_round(0x3a8d_4e5f),
-];
+/// `numeric::HASH_AXES`.
+const AXES: [u32; 3] = [0x04f6_9ec3, 0xeefc_a33f, 0x859e_55f9];
+
+/// `numeric::hash_seed(dims, c)`.
+const fn seed(dims: u32, c: u32) -> u32 {
+    permute(0x2c1b_3c6d_u32.wrapping_add(((dims - 1) * 3 + c).wrapping_mul(0x9e37_79b9)))
+}
+
+/// The seeds of channels 0, 1, 2 for 2D and 3D points.
+const SEEDS_2D: [u32; 3] = [seed(2, 0), seed(2, 1), seed(2, 2)];
+const SEEDS_3D: [u32; 3] = [seed(3, 0), seed(3, 1), seed(3, 2)];
 
 /// `int(floor(x))`.
 #[inline]
@@ -34,16 +39,20 @@ fn unit(h: u32) -> f32 {
 /// Channel `c` of the hash of the 2D lattice point `(x, y)`.
 #[inline]
 fn hash2d(x: i32, y: i32, c: usize) -> f32 {
-    let h = hash_round(SEEDS[c] ^ x as u32);
-    unit(hash_round(h ^ y as u32))
+    let state = (x as u32)
+        .wrapping_mul(AXES[0])
+        .wrapping_add((y as u32).wrapping_mul(AXES[1]));
+    unit(permute(state.wrapping_add(SEEDS_2D[c])))
 }
 
 /// Channel `c` of the hash of the 3D lattice point `(x, y, z)`.
 #[inline]
 fn hash3d(x: i32, y: i32, z: i32, c: usize) -> f32 {
-    let h = hash_round(SEEDS[c] ^ x as u32);
-    let h = hash_round(h ^ y as u32);
-    unit(hash_round(h ^ z as u32))
+    let state = (x as u32)
+        .wrapping_mul(AXES[0])
+        .wrapping_add((y as u32).wrapping_mul(AXES[1]))
+        .wrapping_add((z as u32).wrapping_mul(AXES[2]));
+    unit(permute(state.wrapping_add(SEEDS_3D[c])))
 }
 
 /// `smoothstep(e0, e1, x)` and its derivative in `x`.

@@ -987,23 +987,30 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         Ok(out)
     }
 
-    /// The lattice hash of `floor(p)`, bit-identical to [`numeric::hash_point`].
+    /// The lattice hash of `floor(p)`, bit-identical to [`numeric::hash_point`]:
+    /// the axis products and their sum are built once and shared by the
+    /// channels (and, through value numbering, by the corners of a noise).
     fn hash(&mut self, p: &[Value], channels: usize) -> Comps {
         let e = &mut self.e;
-        let cells: Vec<Value> = p
-            .iter()
-            .map(|&x| {
-                let f = e.b.ins().floor(x);
-                e.b.ins().fcvt_to_sint_sat(I32X4, f)
-            })
-            .collect();
+        let mut linear: Option<Value> = None;
+        for (&x, &axis) in p.iter().zip(&numeric::HASH_AXES) {
+            let f = e.b.ins().floor(x);
+            let k = e.b.ins().fcvt_to_sint_sat(I32X4, f);
+            let multiplier = e.u(axis);
+            let term = e.b.ins().imul(k, multiplier);
+            linear = Some(match linear {
+                None => term,
+                Some(sum) => e.b.ins().iadd(sum, term),
+            });
+        }
         (0..channels)
             .map(|channel| {
-                let mut h = e.u(numeric::hash_seed(channel));
-                for &k in &cells {
-                    let x = e.b.ins().bxor(h, k);
-                    h = hash_round(e, x);
-                }
+                let seed = e.u(numeric::hash_seed(p.len(), channel));
+                let state = match linear {
+                    Some(sum) => e.b.ins().iadd(sum, seed),
+                    None => seed,
+                };
+                let h = hash_permute(e, state);
                 let top = e.ushr(h, 8);
                 let f = e.b.ins().fcvt_from_sint(F32X4, top);
                 e.mul_k(f, 1.0 / 16_777_216.0)
@@ -1017,20 +1024,16 @@ const RADIANS_PER_DEGREE: f32 = (std::f64::consts::PI / 180.0) as f32;
 /// `degrees(x) = x * (180/π rounded once to f32)`.
 const DEGREES_PER_RADIAN: f32 = (180.0 / std::f64::consts::PI) as f32;
 
-/// [`numeric::hash_round`] on `i32x4` lanes.
-fn hash_round(e: &mut Emit<'_>, x: Value) -> Value {
-    let m1 = e.u(747_796_405);
-    let a1 = e.u(2_891_336_453);
-    let s = e.b.ins().imul(x, m1);
-    let s = e.b.ins().iadd(s, a1);
+/// [`numeric::hash_permute`] on `i32x4` lanes.
+fn hash_permute(e: &mut Emit<'_>, s: Value) -> Value {
     let t = e.ushr(s, 16);
     let w = e.b.ins().bxor(s, t);
-    let m2 = e.u(0x7feb_352d);
-    let w = e.b.ins().imul(w, m2);
+    let m1 = e.u(0x7feb_352d);
+    let w = e.b.ins().imul(w, m1);
     let t = e.ushr(w, 15);
     let w = e.b.ins().bxor(w, t);
-    let m3 = e.u(0x846c_a68b);
-    let w = e.b.ins().imul(w, m3);
+    let m2 = e.u(0x846c_a68b);
+    let w = e.b.ins().imul(w, m2);
     let t = e.ushr(w, 16);
     e.b.ins().bxor(w, t)
 }

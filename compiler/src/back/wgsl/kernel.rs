@@ -1,5 +1,5 @@
 //! The functions the back end adds around the lowered entry points:
-//! the hash round, Blinn's `bump_normal`, and the `bake` compute kernel.
+//! the hash permutation, Blinn's `bump_normal`, and the `bake` compute kernel.
 
 use naga::{
     AddressSpace, ArraySize, Binding, BuiltIn, EntryPoint, Expression, FunctionArgument,
@@ -18,9 +18,9 @@ fn argument(name: &str, ty: Handle<Type>) -> FunctionArgument {
     }
 }
 
-/// `fn hash_round(state: u32) -> u32`: `crate::numeric::hash_round` in u32 ops,
-/// which wrap in every target like Rust's `wrapping_*`.
-pub(super) fn hash_round(types: &Types, name: String) -> Result<naga::Function, WgslError> {
+/// `fn hash_permute(state: u32) -> u32`: `crate::numeric::hash_permute` in
+/// u32 ops, which wrap in every target like Rust's `wrapping_*`.
+pub(super) fn hash_permute(types: &Types, name: String) -> Result<naga::Function, WgslError> {
     use naga::BinaryOperator as Bo;
     let mut b = FnBuilder::new(
         types,
@@ -28,12 +28,7 @@ pub(super) fn hash_round(types: &Types, name: String) -> Result<naga::Function, 
         vec![argument("state", types.u32)],
         Some(types.u32),
     );
-    let state = b.append(Expression::FunctionArgument(0));
-    let lcg_multiplier = b.u32(747_796_405);
-    let lcg_increment = b.u32(2_891_336_453);
-    let multiplied = b.mul(state, lcg_multiplier);
-    let s = b.add(multiplied, lcg_increment);
-    b.name(s, "s");
+    let s = b.append(Expression::FunctionArgument(0));
     let shift_16 = b.u32(16);
     let shift_15 = b.u32(15);
     let s_shifted = b.binary(Bo::ShiftRight, s, shift_16);

@@ -16,8 +16,8 @@ use crate::ir::{self, BinaryOp, Builtin, ExprKind, Type, UnaryOp};
 pub(super) struct Globals {
     /// The params uniform and the language type of each member.
     pub params: Option<(naga::Handle<naga::GlobalVariable>, Vec<Type>)>,
-    /// `fn hash_round(state: u32) -> u32`, present when some function hashes.
-    pub hash_round: Option<naga::Handle<naga::Function>>,
+    /// `fn hash_permute(state: u32) -> u32`, present when some function hashes.
+    pub hash_permute: Option<naga::Handle<naga::Function>>,
     /// Helper functions by operation and width (see `helpers.rs`).
     pub helpers: HelperMap,
     /// Names IR locals must not take (see `super::avoid_reserved`).
@@ -647,13 +647,16 @@ impl Lowerer<'_, '_> {
             }
             Builtin::Hash | Builtin::Hash2 | Builtin::Hash3 => {
                 let channels = result_ty.width();
-                let hash_round = self.globals.hash_round.ok_or_else(|| WgslError::Internal {
-                    message: "hash used but no hash_round helper was made".into(),
-                })?;
+                let hash_permute =
+                    self.globals
+                        .hash_permute
+                        .ok_or_else(|| WgslError::Internal {
+                            message: "hash used but no hash_permute helper was made".into(),
+                        })?;
                 if width > 3 || !operand_ty.is_floatlike() {
                     return Err(self.malformed(format!("{} of {operand_ty}", builtin.name())));
                 }
-                self.b.hash(x, width, channels, hash_round)?
+                self.b.hash(x, width, channels, hash_permute)?
             }
         })
     }

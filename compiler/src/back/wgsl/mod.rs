@@ -204,7 +204,7 @@ pub struct ExportNames {
     pub bake_heights: String,
     pub bake_normals: String,
     /// The internal hash helper.
-    pub hash_round: String,
+    pub hash_permute: String,
 }
 
 impl ExportNames {
@@ -222,7 +222,7 @@ impl ExportNames {
             bake_config: name("bake_config"),
             bake_heights: name("bake_heights"),
             bake_normals: name("bake_normals"),
-            hash_round: name("wrinkle_hash_round"),
+            hash_permute: name("wrinkle_hash_permute"),
         }
     }
 
@@ -239,7 +239,7 @@ impl ExportNames {
             &self.bake_config,
             &self.bake_heights,
             &self.bake_normals,
-            &self.hash_round,
+            &self.hash_permute,
         ]
         .into_iter()
         .cloned()
@@ -408,8 +408,8 @@ pub fn to_naga(module: &ir::Module, opts: &Options) -> Result<naga::Module, Wgsl
         Some((global, module.params.iter().map(|p| p.ty).collect()))
     };
 
-    let hash_round = if uses_hash(module) {
-        let function = kernel::hash_round(&types, names.hash_round.clone())?;
+    let hash_permute = if uses_hash(module) {
+        let function = kernel::hash_permute(&types, names.hash_permute.clone())?;
         Some(out.functions.append(function, Span::UNDEFINED))
     } else {
         None
@@ -426,7 +426,7 @@ pub fn to_naga(module: &ir::Module, opts: &Options) -> Result<naga::Module, Wgsl
     reserved_names.extend(helpers::Helper::all_names(&opts.prefix));
     let globals = lower::Globals {
         params,
-        hash_round,
+        hash_permute,
         helpers: helper_map,
         reserved_names,
     };

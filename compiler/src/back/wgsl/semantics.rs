@@ -344,16 +344,17 @@ impl FnBuilder<'_> {
     }
 
     /// `hash`/`hash2`/`hash3` of a point with `width` coordinates:
-    /// `numeric::hash_point` with the `hash_round` helper function.
+    /// `numeric::hash_point`, the linear state inline and the output
+    /// permutation through the `hash_permute` helper function.
     pub fn hash(
         &mut self,
         point: Expr,
         width: usize,
         channels: usize,
-        hash_round: naga::Handle<naga::Function>,
+        hash_permute: naga::Handle<naga::Function>,
     ) -> Result<Expr, WgslError> {
-        let mut cells = Vec::with_capacity(width);
-        for k in 0..width {
+        let mut linear = None;
+        for (k, &axis) in numeric::HASH_AXES.iter().enumerate().take(width) {
             let coordinate = if width == 1 {
                 point
             } else {
@@ -361,19 +362,26 @@ impl FnBuilder<'_> {
             };
             let floor = self.math1(MathFunction::Floor, coordinate);
             let cell = self.float_to_int(floor);
-            cells.push(self.bitcast(cell, ScalarKind::Uint));
+            let cell = self.bitcast(cell, ScalarKind::Uint);
+            let multiplier = self.u32(axis);
+            let term = self.mul(cell, multiplier);
+            linear = Some(match linear {
+                None => term,
+                Some(sum) => self.add(sum, term),
+            });
         }
         let mut values = Vec::with_capacity(channels);
         for channel in 0..channels {
-            let mut state = self.u32(numeric::hash_seed(channel));
-            for &cell in &cells {
-                let mixed = self.binary(BinaryOperator::ExclusiveOr, state, cell);
-                state = self.call(hash_round, vec![mixed], true).ok_or_else(|| {
-                    WgslError::Internal {
-                        message: "hash_round call without a result".into(),
-                    }
-                })?;
-            }
+            let seed = self.u32(numeric::hash_seed(width, channel));
+            let state = match linear {
+                Some(sum) => self.add(sum, seed),
+                None => seed,
+            };
+            let state =
+                self.call(hash_permute, vec![state], true)
+                    .ok_or_else(|| WgslError::Internal {
+                        message: "hash_permute call without a result".into(),
+                    })?;
             let eight = self.u32(8);
             let top_bits = self.binary(BinaryOperator::ShiftRight, state, eight);
             let as_float = self.convert(top_bits, ScalarKind::Float);
