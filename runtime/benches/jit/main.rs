@@ -137,6 +137,8 @@ fn main() {
         .collect();
     examples.sort();
     files.extend(examples);
+    // The gallery rock as it was, on 3D noise: the heaviest shader we have.
+    files.push(root.join("benches/shaders/rock3d.bump"));
     let mut worst = (0.0f64, String::new());
     for path in &files {
         let (front, jit, parts) = compile_times(path, JitOptions::FAST);
