@@ -103,10 +103,22 @@ pub fn hash_to_unit(h: u32) -> f32 {
     (h >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
-/// The lattice cell of a float coordinate: `int(floor(x))`.
+/// The lattice cell of a float coordinate: `int(floor(x))` where `floor(x)`
+/// lies in [−2³¹, 2³¹); every other coordinate (|x| ≥ 2³¹, ±inf, NaN) is
+/// cell −2³¹. Unlike `int`, which saturates and maps NaN to 0, this is what
+/// x86's `cvttps2dq` computes on its own: the JIT converts each lattice
+/// coordinate in one instruction instead of seven.
 pub fn lattice_coord(x: f32) -> i32 {
-    float_to_int(x.floor())
+    let f = x.floor();
+    if (-TWO_POW_31..TWO_POW_31).contains(&f) {
+        f as i32
+    } else {
+        i32::MIN
+    }
 }
+
+/// 2³¹ as an f32 (exact).
+const TWO_POW_31: f32 = 2_147_483_648.0;
 
 /// `hash`/`hash2`/`hash3` of point `p` (1 to 3 coordinates) for `channels`
 /// outputs.
@@ -243,6 +255,24 @@ mod tests {
                 let p = f64::from(c) / f64::from(n);
                 assert!((p - 0.5).abs() < 0.01, "bit flips with p = {p}");
             }
+        }
+    }
+
+    #[test]
+    fn lattice_coordinates_outside_i32_share_one_cell() {
+        assert_eq!(lattice_coord(-0.5), -1);
+        assert_eq!(lattice_coord(2.0), 2);
+        assert_eq!(lattice_coord(-2_147_483_648.0), i32::MIN);
+        assert_eq!(lattice_coord(2_147_483_520.0), 2_147_483_520);
+        for x in [
+            2_147_483_648.0,
+            1e30,
+            -2_147_483_904.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ] {
+            assert_eq!(lattice_coord(x), i32::MIN, "{x}");
         }
     }
 }

@@ -11,8 +11,8 @@ use std::path::Path;
 
 use bake_support::bake;
 use wrinkle_runtime::render::bake::{
-    BakeError, BakeOptions, height_level, write_albedo_png, write_atomically, write_height_exr,
-    write_height_png16, write_rgb_png,
+    BakeError, BakeOptions, encode_unit, height_level, write_albedo_png, write_atomically,
+    write_height_exr, write_height_png16, write_rgb_png,
 };
 
 struct Decoded {
@@ -214,4 +214,29 @@ fn atomic_writes_leave_no_truncated_file() {
     assert!(err.to_string().contains("does not exist"), "{err}");
     assert!(err.to_string().contains("nowhere"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `encode_unit` rounds by hand; it must be `round(clamp(c, 0, 1)·255)`,
+/// half away from zero, for every level's neighbourhood and its exact
+/// halves (127.5/255 is the flat map's 128), with NaN as 0.
+#[test]
+fn unit_encoding_rounds_half_away_from_zero() {
+    let reference = |c: f64| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+    for level in 0..=510u32 {
+        let half = f64::from(level) / 510.0;
+        for c in [half, half.next_up(), half.next_down()] {
+            assert_eq!(encode_unit(c), reference(c), "{c}");
+        }
+        let single = f64::from(f32::from_bits((half as f32).to_bits() + 1));
+        assert_eq!(encode_unit(single), reference(single), "{single}");
+    }
+    assert_eq!(encode_unit(127.5 / 255.0), 128);
+    assert_eq!(encode_unit(f64::NAN), 0);
+    assert_eq!(encode_unit(-3.0), 0);
+    assert_eq!(encode_unit(7.0), 255);
+    let mut x = 0.123_456_789f64;
+    for _ in 0..100_000 {
+        x = (x * 3.7 + 0.31).fract();
+        assert_eq!(encode_unit(x), reference(x), "{x}");
+    }
 }

@@ -166,7 +166,13 @@ def main(argv):
         if changed:
             stale.append(prog.name)
     on_disk = {n for n in os.listdir(OK_DIR) if n.endswith(".bump")}
-    for missing in sorted(on_disk - seen):
+    # A file may keep hand-written expectations instead (its marker line
+    # says "// expectations: by hand").
+    by_hand = {
+        n for n in on_disk
+        if "// expectations: by hand" in open(os.path.join(OK_DIR, n), encoding="utf-8").read()
+    }
+    for missing in sorted(on_disk - seen - by_hand):
         problems.append(f"{missing}: no mirror in tests/tools/programs.py")
     for p in problems:
         print("PROBLEM:", p)

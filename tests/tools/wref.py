@@ -624,9 +624,17 @@ def lattice_hash(cell, channel):
     return hash_permute(state)
 
 
+def lattice_coord(x):
+    """numeric::lattice_coord: floor(x) inside [-2^31, 2^31), else -2^31 (NaN too)."""
+    if not math.isfinite(x):
+        return -(2**31)
+    f = math.floor(x)
+    return f if -(2**31) <= f < 2**31 else -(2**31)
+
+
 def hash_point(p, channels):
     comps = p.c if isinstance(p, V) else [lift(p)]
-    cell = [to_int(math.floor(x.v)) for x in comps]
+    cell = [lattice_coord(x.v) for x in comps]
     return [D((lattice_hash(cell, c) >> 8) * 2.0**-24) for c in range(channels)]
 
 

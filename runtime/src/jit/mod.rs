@@ -312,6 +312,7 @@ impl JitShader {
         let features = Features {
             fma: options.allow_fma && isa.has_native_fma(),
             fast_math: options.fast_math,
+            x86_truncate: isa.name() == "x64",
         };
         let frontend = isa.frontend_config();
         let signature = clif::kernel_signature(isa.default_call_conv());

@@ -226,8 +226,11 @@ pub fn pixel_v(j: u32, height: u32) -> f32 {
 /// `round(clamp(c, 0, 1) · 255)`, half away from zero (NaN → 0). Computed in
 /// f64, where `c · 255` is exact for every f32 `c`.
 pub fn encode_unit(c: f64) -> u8 {
-    // f64::clamp keeps NaN, and `NaN as u8` is 0.
-    (c.clamp(0.0, 1.0) * 255.0).round() as u8
+    // f64::clamp keeps NaN, and `NaN as u8` is 0. Rounded by hand: `round`
+    // is a libm call, 2% of a 4096² bake; `y - trunc(y)` is exact.
+    let y = c.clamp(0.0, 1.0) * 255.0;
+    let whole = y as u8;
+    whole + u8::from(y - f64::from(whole) >= 0.5)
 }
 
 /// The encoded tangent-space normal for the gradient `(f_u, f_v)` (see the

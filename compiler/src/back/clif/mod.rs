@@ -72,6 +72,10 @@ pub struct Features {
     /// (stacked domain warps) amplify the difference, so the precise kernels
     /// are the default and the renderer opts in to the fast ones.
     pub fast_math: bool,
+    /// The target is x86, whose `cvttps2dq` is the lattice hash's
+    /// float-to-cell conversion in one instruction
+    /// ([`crate::numeric::lattice_coord`]).
+    pub x86_truncate: bool,
 }
 
 impl Features {
@@ -79,6 +83,7 @@ impl Features {
     pub const BASELINE: Features = Features {
         fma: false,
         fast_math: false,
+        x86_truncate: false,
     };
 }
 

@@ -67,6 +67,7 @@ fn every_builtin_lowers_to_valid_clif() {
     let all_on = Features {
         fma: true,
         fast_math: true,
+        x86_truncate: cfg!(target_arch = "x86_64"),
     };
     let fast_math_only = Features {
         fast_math: true,
@@ -224,6 +225,7 @@ fn sine_instructions(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> us
     let features = Features {
         fma: true,
         fast_math: true,
+        ..Features::BASELINE
     };
     let f = lower(&function, &[], features).unwrap();
     verify(&f);

@@ -995,7 +995,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         let mut linear: Option<Value> = None;
         for (&x, &axis) in p.iter().zip(&numeric::HASH_AXES) {
             let f = e.b.ins().floor(x);
-            let k = e.b.ins().fcvt_to_sint_sat(I32X4, f);
+            let k = lattice_coord(e, f);
             let multiplier = e.u(axis);
             let term = e.b.ins().imul(k, multiplier);
             linear = Some(match linear {
@@ -1023,6 +1023,21 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
 const RADIANS_PER_DEGREE: f32 = (std::f64::consts::PI / 180.0) as f32;
 /// `degrees(x) = x * (180/π rounded once to f32)`.
 const DEGREES_PER_RADIAN: f32 = (180.0 / std::f64::consts::PI) as f32;
+
+/// [`numeric::lattice_coord`] of floored lanes: `cvttps2dq` on x86, which
+/// yields −2³¹ for NaN and out-of-range lanes by itself; elsewhere the
+/// saturating conversion with those lanes replaced.
+fn lattice_coord(e: &mut Emit<'_>, f: Value) -> Value {
+    if e.features.x86_truncate {
+        return e.b.ins().x86_cvtt2dq(I32X4, f);
+    }
+    let k = e.b.ins().fcvt_to_sint_sat(I32X4, f);
+    let above_low = e.fcmp_k(FloatCC::GreaterThanOrEqual, f, -2_147_483_648.0);
+    let below_high = e.fcmp_k(FloatCC::LessThan, f, 2_147_483_648.0);
+    let in_range = e.b.ins().band(above_low, below_high);
+    let outside = e.u(0x8000_0000);
+    e.sel(in_range, k, outside)
+}
 
 /// [`numeric::hash_permute`] on `i32x4` lanes.
 fn hash_permute(e: &mut Emit<'_>, s: Value) -> Value {

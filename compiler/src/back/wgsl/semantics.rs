@@ -204,6 +204,22 @@ impl FnBuilder<'_> {
         self.select(saturates, max, converted)
     }
 
+    /// `numeric::lattice_coord` of an already floored `f`: `i32(f)` inside
+    /// [−2³¹, 2³¹), −2³¹ outside and for NaN (converted only when in range,
+    /// since Vulkan leaves out-of-range conversions undefined).
+    pub fn lattice_coord(&mut self, f: Expr) -> Expr {
+        let low = self.f32(-TWO_POW_31);
+        let high = self.f32(TWO_POW_31);
+        let above_low = self.ge(f, low);
+        let below_high = self.lt(f, high);
+        let in_range = self.and(above_low, below_high, 1);
+        let zero = self.f32(0.0);
+        let safe = self.select(in_range, f, zero);
+        let converted = self.convert(safe, ScalarKind::Sint);
+        let outside = self.i32(i32::MIN);
+        self.select(in_range, converted, outside)
+    }
+
     /// `float(b)` / `int(b)` of a bool.
     pub fn bool_to_float(&mut self, b: Expr) -> Expr {
         let one = self.f32(1.0);
@@ -361,7 +377,7 @@ impl FnBuilder<'_> {
                 self.index(point, k as u32)
             };
             let floor = self.math1(MathFunction::Floor, coordinate);
-            let cell = self.float_to_int(floor);
+            let cell = self.lattice_coord(floor);
             let cell = self.bitcast(cell, ScalarKind::Uint);
             let multiplier = self.u32(axis);
             let term = self.mul(cell, multiplier);
