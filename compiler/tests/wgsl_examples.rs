@@ -196,8 +196,14 @@ fn every_program_matches_the_interpreter_on_the_gpu() {
 
 /// The programs about IEEE corner cases, compared pick by pick in
 /// [`ieee_corner_cases_match_the_interpreter_on_the_gpu`] instead of at one
-/// non-default pick.
-const IEEE_PROGRAMS: [&str; 3] = ["nonfinite.bump", "signed_zero.bump", "conversions.bump"];
+/// non-default pick; with them the hashes, whose last pick hashes cells
+/// beyond i32 (all cell −2³¹, converted in WGSL only when in range).
+const IEEE_PROGRAMS: [&str; 4] = [
+    "nonfinite.bump",
+    "signed_zero.bump",
+    "conversions.bump",
+    "builtins_hash.bump",
+];
 
 /// Where lavapipe computes a different height than IEEE arithmetic in
 /// program order, as Vulkan allows without the SignedZeroInfNanPreserve

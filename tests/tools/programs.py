@@ -221,11 +221,15 @@ def builtins_hash(u, v, P):
         return weigh(hash2(p[1])) + 10.0 * weigh(hash2(p)) + 100.0 * weigh(hash2(q)) + 0.125 * u
     if pick == 2:
         return weigh(hash3(q[2])) + 10.0 * weigh(hash3(p)) + 100.0 * weigh(hash3(q)) + 0.125 * u
+    if pick == 4:
+        return (hash_(vec(3.0e9, -5.0e9)) + 3.0 * hash_(-1.0e30)
+                + 7.0 * hash_(vec(2147483520.0, 2147483648.0))
+                + weigh(hash3(vec(-2147483904.0, 0.5, 1.0e20))) + 0.125 * u)
     return (hash_(vec(1.0e6, -3.0e6)) + 3.0 * hash_(vec(-1.0, 0.0, 1.0)) + 7.0 * hash_(-0.5)
             + weigh(hash3(vec(123456.0, -654321.0))) + 0.125 * u)
 
 
-picks(builtins_hash, [(k, PTS) for k in range(4)])
+picks(builtins_hash, [(k, PTS) for k in range(5)])
 cases(builtins_hash, (0.3137, 0.7261, {"pick": 0, "scale": 23.9}), (0.8213, 0.2119, {"pick": 2, "scale": 41.3}))
 
 
