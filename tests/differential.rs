@@ -24,7 +24,17 @@
 //!   JIT kernels are f32 ones in both flavours and whose Vulkan precision
 //!   is several ulps (`regressions/diff-4be7f6cf7c0cdf09.bump`: a 1-ulp
 //!   difference in `tanh` became 1.2e-6 in F_u on the JIT, and lavapipe's
-//!   `tanh` 3.5e-6 once the lattice hash changed).
+//!   `tanh` 3.5e-6 once the lattice hash changed);
+//! - on the GPU, a value off by at most twice what the interpreter moves
+//!   when a float param moves by 1 to 8 ulps: Vulkan holds `exp2`, `pow`
+//!   and their kin to a few ulps, on values from the params too
+//!   (`perlin(pow(q1 / 0.140625, 1.03125))` at q1 ≈ (3.2, 3.8): lavapipe's
+//!   `pow` moved F by 1.1e-5);
+//! - for the fast JIT and WGSL, a value within 1e-4 of the output's median
+//!   size over the program's points, the fast flavour's own bound
+//!   (`q1 / fbm(constant point)` where the fbm is −0.0018: the fast
+//!   `sin`/`cos`, and lavapipe's, left 1.1e-5 relative, and no move of u,
+//!   v or the params shows it).
 //!
 //! 256 programs by default; `WRINKLE_DIFF_CASES=5000 cargo test --test
 //! differential` runs more, `PROPTEST_RNG_SEED=N` another seed. Without a
@@ -53,7 +63,7 @@ use proptest::test_runner::{Config, RngSeed, TestRunner};
 use ulp::nudge;
 use wrinkle_compiler::back::wgsl::{Options, Target};
 use wrinkle_compiler::interp::{Interpreter, Value};
-use wrinkle_compiler::ir::{Module, ParamValues};
+use wrinkle_compiler::ir::{ConstValue, Module, ParamValues};
 use wrinkle_runtime::jit::{JitError, JitOptions, JitShader};
 
 /// SPEC §9: 1e-5 relative or 1e-6 absolute; NaN matches NaN, infinities exactly.
@@ -77,6 +87,15 @@ struct Stats {
     excused_jumps: usize,
     /// Fast-JIT values excused by the program's conditioning.
     fast_ill_conditioned: usize,
+    /// Fast-JIT values within 1e-4 of the output's scale (the median |value|
+    /// over the points), the fast flavour's own bound (as in
+    /// `runtime/tests/jit_shaders.rs`): a value that cancels inside the
+    /// program, where no move of u or v shows it, can lose more.
+    fast_within_scale: usize,
+    /// WGSL values within the same bound: Vulkan's `sin` and `cos` are
+    /// looser than the fast JIT's (lavapipe gave the fast JIT's value on
+    /// `q1 / fbm(constant point)`).
+    gpu_within_scale: usize,
     /// Precise-JIT values excused the same way, in programs that call a
     /// function whose precise kernel is still an f32 one (see
     /// [`uses_f32_kernels`]).
@@ -84,6 +103,10 @@ struct Stats {
     /// WGSL values excused the same way, in the same programs: Vulkan
     /// holds `tanh` and its kin to several ulps at best.
     gpu_ill_conditioned: usize,
+    /// WGSL values off by at most twice what the interpreter moves when a
+    /// float param moves by 1 to 8 ulps (Vulkan's `exp2`, `pow` and kin are
+    /// several ulps off, on values from the params as on any other).
+    gpu_param_conditioned: usize,
     fd_checked: usize,
     fd_not_smooth: usize,
     rejected_limits: usize,
@@ -188,6 +211,33 @@ impl<'a> Reference<'a> {
         Self::call(&mut self.height, u, v)[0]
     }
 
+    /// How far output `k` at (u, v) moves when one float param component
+    /// moves by 1 to 8 ulps: the sensitivity of values computed from the
+    /// params alone, which no move of u or v shows (a GPU `pow` of a param
+    /// a few ulps off, fed to `perlin`).
+    fn param_spread(&mut self, u: f32, v: f32, k: usize) -> f32 {
+        let centre = self.outputs(u, v)[k];
+        let mut spread = 0.0f32;
+        for (index, value) in self.params.values.iter().enumerate() {
+            let ConstValue::Float(components) = value else {
+                continue;
+            };
+            for c in 0..components.len() {
+                for steps in [-8, -4, -2, -1, 1, 2, 4, 8] {
+                    let mut moved = self.params.clone();
+                    if let ConstValue::Float(x) = &mut moved.values[index] {
+                        x[c] = nudge(x[c], steps);
+                    }
+                    let out = Reference::new(self.module, &moved).outputs(u, v)[k];
+                    if out.is_finite() {
+                        spread = spread.max((out - centre).abs());
+                    }
+                }
+            }
+        }
+        spread
+    }
+
     /// Whether output `k` (or F) jumps within 1e-4 of (u, v).
     fn jumps(&mut self, u: f32, v: f32, k: usize) -> bool {
         let centre = self.outputs(u, v);
@@ -219,7 +269,7 @@ impl<'a> Reference<'a> {
             })
     }
 
-    /// How far output `k` moves when u or v moves by 1 or 2 ulps: the
+    /// How far output `k` moves when u or v moves by 1 to 8 ulps: the
     /// program's own sensitivity to a last-bit change at (u, v).
     fn spread(&mut self, u: f32, v: f32, k: usize) -> f32 {
         let centre = self.outputs(u, v)[k];
@@ -385,6 +435,19 @@ fn check_source(
         // moves when u or v moves by an ulp or two (counted), and so may
         // the precise one where the program calls an f32 kernel.
         let approximate = uses_f32_kernels(module);
+        // Each output's typical size: the median |value| over the points
+        // (a median, so one huge value cannot make every error look small).
+        let scale: Vec<f32> = (0..6)
+            .map(|k| {
+                let mut sizes: Vec<f32> = want
+                    .iter()
+                    .map(|w| w[k].abs())
+                    .filter(|x| x.is_finite())
+                    .collect();
+                sizes.sort_by(f32::total_cmp);
+                sizes.get(sizes.len() / 2).copied().unwrap_or(0.0)
+            })
+            .collect();
         for (flavour, got, fast) in [("JIT", &outputs, false), ("fast JIT", &fast_outputs, true)] {
             for i in 0..n {
                 for k in 0..6 {
@@ -404,6 +467,10 @@ fn check_source(
                         } else {
                             stats(|s| s.precise_ill_conditioned += 1);
                         }
+                        continue;
+                    }
+                    if fast && (got[i][k] - want[i][k]).abs() <= 1e-4 * scale[k] {
+                        stats(|s| s.fast_within_scale += 1);
                         continue;
                     }
                     let spread = spread.map_or(String::new(), |s| format!(" (its spread {s})"));
@@ -483,6 +550,18 @@ fn check_source(
                             stats(|s| s.gpu_ill_conditioned += 1);
                             continue;
                         }
+                        if within_conditioning(
+                            got[k],
+                            want[i][k],
+                            reference.param_spread(us[i], vs[i], k),
+                        ) {
+                            stats(|s| s.gpu_param_conditioned += 1);
+                            continue;
+                        }
+                        if (got[k] - want[i][k]).abs() <= 1e-4 * scale[k] {
+                            stats(|s| s.gpu_within_scale += 1);
+                            continue;
+                        }
                         return Err(TestCaseError::fail(format!(
                             "WGSL {} = {} but the interpreter says {} {}",
                             NAMES[k],
@@ -493,6 +572,24 @@ fn check_source(
                     }
                 }
                 if close(out[i][0], want[i][0]) || !want[i][0].is_finite() {
+                    continue;
+                }
+                if approximate
+                    && within_conditioning(out[i][0], want[i][0], reference.spread(us[i], vs[i], 0))
+                {
+                    stats(|s| s.gpu_ill_conditioned += 1);
+                    continue;
+                }
+                if within_conditioning(
+                    out[i][0],
+                    want[i][0],
+                    reference.param_spread(us[i], vs[i], 0),
+                ) {
+                    stats(|s| s.gpu_param_conditioned += 1);
+                    continue;
+                }
+                if (out[i][0] - want[i][0]).abs() <= 1e-4 * scale[0] {
+                    stats(|s| s.gpu_within_scale += 1);
                     continue;
                 }
                 if !reference.jumps(us[i], vs[i], 0) && !reference.non_finite_inside(us[i], vs[i]) {
