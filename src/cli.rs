@@ -342,8 +342,15 @@ fn eval(
     let values = param_values(&compiled, assignments)?;
     let results: Vec<[f32; 3]> = match backend {
         Backend::Jit => {
-            let shader = wrinkle_runtime::jit::JitShader::compile(&compiled.module)
-                .map_err(|e| Failure(format!("error: {e}")))?;
+            // eval prints (F, F_u, F_v) only: compiling `height` and
+            // `albedo` too would double the JIT's time for nothing.
+            use wrinkle_runtime::jit::{Entry, JitOptions, JitShader};
+            let shader = JitShader::compile_entries(
+                &compiled.module,
+                JitOptions::default(),
+                &[Entry::HeightGrad],
+            )
+            .map_err(|e| Failure(format!("error: {e}")))?;
             let u: Vec<f32> = points.iter().map(|p| p.0).collect();
             let v: Vec<f32> = points.iter().map(|p| p.1).collect();
             let n = points.len();
