@@ -4,9 +4,10 @@
 //! -1..2 { … } }`) run a small body a fixed number of times. Copied out,
 //! each copy sees its counter as a literal (`float(x)` folds to a constant),
 //! the loop-carried locals become straight-line SSA values in Cranelift, and
-//! its value numbering shares the hash rounds that neighbouring cells have
-//! in common (a 3×3 search hashes 3 distinct columns, not 9). Measured on
-//! the 2D worley benchmark: 13.2 → 25.8 M evals/s.
+//! its value numbering shares the hash work that neighbouring cells have in
+//! common (a 3×3 search converts and multiplies 3 columns and 3 rows, not 9
+//! of each). Measured on the 2D worley benchmark, with the hash of that
+//! time: 13.2 → 25.8 M evals/s.
 //!
 //! A copy performs exactly the operations of the iteration it replaces, in
 //! the same order, so the results are bit-identical to the loop's. A loop
