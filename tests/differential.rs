@@ -127,6 +127,37 @@ fn within_conditioning(got: f32, want: f32, spread: f32) -> bool {
     got.is_finite() && (got - want).abs() <= 2.0 * spread
 }
 
+/// The fast flavour's own bound, which WGSL is held to as well: `got` within
+/// 1e-4 of `scale`, the output's median size over the program's points.
+fn within_scale(got: f32, want: f32, scale: f32) -> bool {
+    (got - want).abs() <= 1e-4 * scale
+}
+
+/// Whether a WGSL value that misses SPEC §9 is excused, and counted as
+/// such: by the u/v conditioning (in programs calling an f32-kernel
+/// function, see [`uses_f32_kernels`]), by the param conditioning, or by
+/// [`within_scale`].
+fn gpu_excused(
+    reference: &mut Reference<'_>,
+    approximate: bool,
+    got: f32,
+    want: f32,
+    scale: f32,
+    (u, v): (f32, f32),
+    k: usize,
+) -> bool {
+    if approximate && within_conditioning(got, want, reference.spread(u, v, k)) {
+        stats(|s| s.gpu_ill_conditioned += 1);
+    } else if within_conditioning(got, want, reference.param_spread(u, v, k)) {
+        stats(|s| s.gpu_param_conditioned += 1);
+    } else if within_scale(got, want, scale) {
+        stats(|s| s.gpu_within_scale += 1);
+    } else {
+        return false;
+    }
+    true
+}
+
 /// Whether `module` calls a function whose precise JIT kernel is an f32
 /// polynomial (≤ 3.1 ulp, docs/language.md §6) rather than a correctly
 /// rounded one. The interpreter's libm is not correctly rounded either
@@ -469,7 +500,7 @@ fn check_source(
                         }
                         continue;
                     }
-                    if fast && (got[i][k] - want[i][k]).abs() <= 1e-4 * scale[k] {
+                    if fast && within_scale(got[i][k], want[i][k], scale[k]) {
                         stats(|s| s.fast_within_scale += 1);
                         continue;
                     }
@@ -540,26 +571,15 @@ fn check_source(
                             stats(|s| s.gpu_skipped_nonfinite += 1);
                             continue;
                         }
-                        if approximate
-                            && within_conditioning(
-                                got[k],
-                                want[i][k],
-                                reference.spread(us[i], vs[i], k),
-                            )
-                        {
-                            stats(|s| s.gpu_ill_conditioned += 1);
-                            continue;
-                        }
-                        if within_conditioning(
+                        if gpu_excused(
+                            &mut reference,
+                            approximate,
                             got[k],
                             want[i][k],
-                            reference.param_spread(us[i], vs[i], k),
+                            scale[k],
+                            (us[i], vs[i]),
+                            k,
                         ) {
-                            stats(|s| s.gpu_param_conditioned += 1);
-                            continue;
-                        }
-                        if (got[k] - want[i][k]).abs() <= 1e-4 * scale[k] {
-                            stats(|s| s.gpu_within_scale += 1);
                             continue;
                         }
                         return Err(TestCaseError::fail(format!(
@@ -574,22 +594,15 @@ fn check_source(
                 if close(out[i][0], want[i][0]) || !want[i][0].is_finite() {
                     continue;
                 }
-                if approximate
-                    && within_conditioning(out[i][0], want[i][0], reference.spread(us[i], vs[i], 0))
-                {
-                    stats(|s| s.gpu_ill_conditioned += 1);
-                    continue;
-                }
-                if within_conditioning(
+                if gpu_excused(
+                    &mut reference,
+                    approximate,
                     out[i][0],
                     want[i][0],
-                    reference.param_spread(us[i], vs[i], 0),
+                    scale[0],
+                    (us[i], vs[i]),
+                    0,
                 ) {
-                    stats(|s| s.gpu_param_conditioned += 1);
-                    continue;
-                }
-                if (out[i][0] - want[i][0]).abs() <= 1e-4 * scale[0] {
-                    stats(|s| s.gpu_within_scale += 1);
                     continue;
                 }
                 if !reference.jumps(us[i], vs[i], 0) && !reference.non_finite_inside(us[i], vs[i]) {

@@ -64,6 +64,7 @@ pub fn float_sign(x: f32) -> f32 {
 /// *fixed* shifts (PCG proper shifts by a data-dependent amount, which SIMD
 /// lanes cannot do cheaply), in the two-multiply form of Wellons'
 /// `lowbias32`. A bijection of `u32` with full avalanche.
+#[inline]
 pub const fn hash_permute(s: u32) -> u32 {
     let w = (s ^ (s >> 16)).wrapping_mul(0x7feb_352d);
     let w = (w ^ (w >> 15)).wrapping_mul(0x846c_a68b);
@@ -117,8 +118,8 @@ pub fn lattice_coord(x: f32) -> i32 {
     }
 }
 
-/// 2³¹ as an f32 (exact).
-const TWO_POW_31: f32 = 2_147_483_648.0;
+/// 2³¹ as an f32 (exact): the bound of the i32 range in float conversions.
+pub const TWO_POW_31: f32 = 2_147_483_648.0;
 
 /// `hash`/`hash2`/`hash3` of point `p` (1 to 3 coordinates) for `channels`
 /// outputs.

@@ -5,9 +5,10 @@
 //!
 //! One allowance: at rare ill-conditioned points (domain-warped noise, where
 //! the interpreter's own output moves by more than the tolerance when u or
-//! v moves by 1 to 8 ulps) a value may differ by up to twice that spread. Last-ulp
-//! differences between inline and libm transcendentals (glibc's `sinf` is
-//! itself not correctly rounded in ~1% of cases) cannot be avoided there.
+//! v moves by 1 to 8 ulps) a value may differ by up to twice that spread.
+//! Last-ulp differences between inline and libm transcendentals (glibc's
+//! `sinf` is itself not correctly rounded in ~1% of cases) cannot be avoided
+//! there.
 //!
 //! Both JIT flavours are checked: the default (precise `sin`/`cos`, at most
 //! 1% of a program's values ill-conditioned) and the renderer's

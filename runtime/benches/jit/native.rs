@@ -1,29 +1,16 @@
 //! The benchmark shaders written by hand in plain Rust with std `f32` math:
 //! `F` and its hand-derived gradient `(F, F_u, F_v)`, the code a user would
-//! otherwise write. The noise shaders port the prelude's algorithms (same
-//! lattice hash as `wrinkle_compiler::numeric`, same gradients, octave
-//! rotation and feature points); params are their defaults, as constants.
+//! otherwise write. The noise shaders port the prelude's algorithms (the
+//! lattice hash's constants and permutation from `wrinkle_compiler::numeric`,
+//! the same gradients, octave rotation and feature points); params are their
+//! defaults, as constants.
 //! `jit.rs` checks every function against the JIT before timing it.
 
-/// The lattice hash's output permutation (`numeric::hash_permute`).
-#[inline]
-const fn permute(s: u32) -> u32 {
-    let w = (s ^ (s >> 16)).wrapping_mul(0x7feb_352d);
-    let w = (w ^ (w >> 15)).wrapping_mul(0x846c_a68b);
-    w ^ (w >> 16)
-}
-
-/// `numeric::HASH_AXES`.
-const AXES: [u32; 3] = [0x04f6_9ec3, 0xeefc_a33f, 0x859e_55f9];
-
-/// `numeric::hash_seed(dims, c)`.
-const fn seed(dims: u32, c: u32) -> u32 {
-    permute(0x2c1b_3c6d_u32.wrapping_add(((dims - 1) * 3 + c).wrapping_mul(0x9e37_79b9)))
-}
+use wrinkle_compiler::numeric::{HASH_AXES, hash_permute, hash_seed};
 
 /// The seeds of channels 0, 1, 2 for 2D and 3D points.
-const SEEDS_2D: [u32; 3] = [seed(2, 0), seed(2, 1), seed(2, 2)];
-const SEEDS_3D: [u32; 3] = [seed(3, 0), seed(3, 1), seed(3, 2)];
+const SEEDS_2D: [u32; 3] = [hash_seed(2, 0), hash_seed(2, 1), hash_seed(2, 2)];
+const SEEDS_3D: [u32; 3] = [hash_seed(3, 0), hash_seed(3, 1), hash_seed(3, 2)];
 
 /// `int(floor(x))`.
 #[inline]
@@ -40,19 +27,19 @@ fn unit(h: u32) -> f32 {
 #[inline]
 fn hash2d(x: i32, y: i32, c: usize) -> f32 {
     let state = (x as u32)
-        .wrapping_mul(AXES[0])
-        .wrapping_add((y as u32).wrapping_mul(AXES[1]));
-    unit(permute(state.wrapping_add(SEEDS_2D[c])))
+        .wrapping_mul(HASH_AXES[0])
+        .wrapping_add((y as u32).wrapping_mul(HASH_AXES[1]));
+    unit(hash_permute(state.wrapping_add(SEEDS_2D[c])))
 }
 
 /// Channel `c` of the hash of the 3D lattice point `(x, y, z)`.
 #[inline]
 fn hash3d(x: i32, y: i32, z: i32, c: usize) -> f32 {
     let state = (x as u32)
-        .wrapping_mul(AXES[0])
-        .wrapping_add((y as u32).wrapping_mul(AXES[1]))
-        .wrapping_add((z as u32).wrapping_mul(AXES[2]));
-    unit(permute(state.wrapping_add(SEEDS_3D[c])))
+        .wrapping_mul(HASH_AXES[0])
+        .wrapping_add((y as u32).wrapping_mul(HASH_AXES[1]))
+        .wrapping_add((z as u32).wrapping_mul(HASH_AXES[2]));
+    unit(hash_permute(state.wrapping_add(SEEDS_3D[c])))
 }
 
 /// `smoothstep(e0, e1, x)` and its derivative in `x`.

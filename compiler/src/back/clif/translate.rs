@@ -1032,8 +1032,8 @@ fn lattice_coord(e: &mut Emit<'_>, f: Value) -> Value {
         return e.b.ins().x86_cvtt2dq(I32X4, f);
     }
     let k = e.b.ins().fcvt_to_sint_sat(I32X4, f);
-    let above_low = e.fcmp_k(FloatCC::GreaterThanOrEqual, f, -2_147_483_648.0);
-    let below_high = e.fcmp_k(FloatCC::LessThan, f, 2_147_483_648.0);
+    let above_low = e.fcmp_k(FloatCC::GreaterThanOrEqual, f, -numeric::TWO_POW_31);
+    let below_high = e.fcmp_k(FloatCC::LessThan, f, numeric::TWO_POW_31);
     let in_range = e.b.ins().band(above_low, below_high);
     let outside = e.u(0x8000_0000);
     e.sel(in_range, k, outside)

@@ -13,11 +13,10 @@ use naga::{BinaryOperator, MathFunction, ScalarKind};
 
 use super::WgslError;
 use super::builder::{Expr, FnBuilder};
-use crate::numeric;
+use crate::numeric::{self, TWO_POW_31};
 
 /// Largest f32 below 2^31: the greatest float that converts to i32 in range.
 const LARGEST_F32_BELOW_2_POW_31: f32 = 2_147_483_520.0;
-const TWO_POW_31: f32 = 2_147_483_648.0;
 
 impl FnBuilder<'_> {
     /// `min(a, b) = (b < a) ? b : a`.
