@@ -1299,18 +1299,16 @@ impl<'a> Differentiator<'a> {
         if a.is_zero() && b.is_zero() {
             return ZERO;
         }
-        if a.is_zero() || b.is_zero() || a.base == b.base {
-            let base = if a.is_zero() { b.base } else { a.base };
-            let fa = if a.is_zero() {
-                self.constant(0.0, ty)
-            } else {
-                self.factor_value(a, ty)
-            };
-            let fb = if b.is_zero() {
-                self.constant(0.0, ty)
-            } else {
-                self.factor_value(b, ty)
-            };
+        // One factor select over a shared base is only sound when both arms
+        // have that base. With a zero arm the other arm's base is still
+        // evaluated where that arm is not taken, and there it may be NaN or
+        // inf (`u > 0 ? v * sqrt(u) : 0.5` at u < 0): `select(c, 1, 0) * base`
+        // would give NaN where SPEC §7 wants the untaken arm's 0. So a zero
+        // arm selects each direction separately, which discards the base.
+        if !a.is_zero() && !b.is_zero() && a.base == b.base {
+            let base = a.base;
+            let fa = self.factor_value(a, ty);
+            let fb = self.factor_value(b, ty);
             return Tangent {
                 factor: Some(self.select(cond, fa, fb, ty)),
                 base,
