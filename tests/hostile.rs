@@ -76,6 +76,9 @@ fn every_kind_of_nesting_counts_towards_the_depth_limit() {
         "for i in 0..1 { ".repeat(n),
         "} ".repeat(n)
     );
+    // A swizzle chain is as deep as it is long (once a stack overflow at
+    // 20,000 links); 100,000 links are refused like the rest.
+    let swizzles = height_returning(&format!("vec2(u, v){}.x", ".yx".repeat(100_000)));
     for (what, source) in [
         ("parentheses", parens),
         ("blocks", blocks),
@@ -84,6 +87,7 @@ fn every_kind_of_nesting_counts_towards_the_depth_limit() {
         ("call arguments", args),
         ("ternaries", ternaries),
         ("loops", loops),
+        ("swizzles", swizzles),
     ] {
         let text = refused(&source, "nesting too deep", FIVE_SECONDS);
         assert!(text.contains("more than 256 levels"), "{what}: {text}");
@@ -91,6 +95,8 @@ fn every_kind_of_nesting_counts_towards_the_depth_limit() {
     // Well inside the limit the same shapes compile.
     let shallow = height_returning(&format!("{}u{}", "abs(".repeat(100), ")".repeat(100)));
     assert!(wrinkle_compiler::compile(&shallow, "ok.bump").is_ok());
+    let swizzled = height_returning(&format!("vec2(u, v){}.x", ".yx".repeat(100)));
+    assert!(wrinkle_compiler::compile(&swizzled, "ok.bump").is_ok());
 }
 
 #[test]

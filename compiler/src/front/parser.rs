@@ -48,7 +48,7 @@ impl Builder {
                     "this is nested too deeply",
                 )
                 .with_help("split the expression into `let` bindings or helper functions")
-                .with_note("parentheses, blocks, call arguments, `if`, `?:` and unary operators each add a level"),
+                .with_note("parentheses, blocks, call arguments, `if`, `?:`, unary operators and swizzles each add a level"),
             );
         }
         Expr {
@@ -121,14 +121,17 @@ impl Builder {
         })
     }
 
+    /// A swizzle adds a level too (beyond SPEC §8's list): a chain
+    /// `v.yx.yx.yx…` is a tree as deep as it is long, and the type checker
+    /// walks it recursively.
     pub fn swizzle(&mut self, base: Expr, field: Ident, l: usize, r: usize) -> Expr {
-        let depth = base.depth;
+        let depth = base.depth + 1;
         let span = self.span(l, r);
-        Expr {
+        self.limit(Expr {
             kind: ExprKind::Swizzle(Box::new(base), field),
             span,
             depth,
-        }
+        })
     }
 
     pub fn type_name(&mut self, id: Ident) -> TypeName {
