@@ -547,7 +547,9 @@ fn long_flat_expressions_do_not_overflow_the_stack() {
 fn constant_operand_pairs_that_overflow_are_computed_at_run_time() {
     let source = "fn height(u: float, v: float) -> float {
         return smoothstep(-3.0e38, 3.0e38, u) + mix(-3.0e38, 3.0e38, v)
-            + fma(1.0e30, 1.0e30, u) + mix(vec2(1.0, -3.0e38), vec2(2.0, 3.0e38), u).x;
+            + fma(1.0e30, 1.0e30, u) + mix(vec2(1.0, -3.0e38), vec2(2.0, 3.0e38), u).x
+            // smoothstep's `x - e0` with a varying e1 (found by an audit).
+            + smoothstep(-1.0e38, u, 3.0e38) + smoothstep(3.0e38, v, -3.0e38);
     }";
     let module = wrinkle_compiler::compile(source, "overflow.bump")
         .unwrap_or_else(|e| panic!("{}", e.render()))

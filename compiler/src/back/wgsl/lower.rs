@@ -377,28 +377,34 @@ impl Lowerer<'_, '_> {
         }
     }
 
-    /// Whether lowering this builtin combines its first two operands, both
-    /// constants, into a non-finite constant subexpression: `mix` and
-    /// `smoothstep` compute `y - x`, `fma` computes `x * y`, on their own
-    /// (`mix(-3e38, 3e38, t)`). The other builtins only compare constant
-    /// operands, or are all-constant (handled by the caller).
+    /// Whether lowering this builtin combines two of its operands, both
+    /// constants, into a non-finite constant subexpression: `mix` computes
+    /// `y - x`, `smoothstep(e0, e1, x)` both `e1 - e0` and `x - e0`, `fma`
+    /// `x * y`, on their own (`mix(-3e38, 3e38, t)`, `smoothstep(-1e38, u,
+    /// 3e38)`). The other builtins only compare constant operands, or are
+    /// all-constant (handled by the caller).
     fn folds_to_nonfinite(&self, kind: &ExprKind) -> bool {
         let ExprKind::Builtin(builtin, args) = kind else {
             return false;
         };
-        let combine: fn(f32, f32) -> f32 = match builtin {
-            Builtin::Mix | Builtin::Smoothstep => |x, y| y - x,
-            Builtin::Fma => |x, y| x * y,
+        let difference: fn(f32, f32) -> f32 = |x, y| y - x;
+        let product: fn(f32, f32) -> f32 = |x, y| x * y;
+        let combined: &[(usize, usize, fn(f32, f32) -> f32)] = match builtin {
+            Builtin::Mix => &[(0, 1, difference)],
+            Builtin::Smoothstep => &[(0, 1, difference), (0, 2, difference)],
+            Builtin::Fma => &[(0, 1, product)],
             _ => return false,
         };
-        let (Some(x), Some(y)) = (args.first(), args.get(1)) else {
-            return false;
+        let of = |index: usize| {
+            let id = args.get(index)?;
+            self.float_constants.get(id.index()).cloned().flatten()
         };
-        let of = |id: &ir::ExprId| self.float_constants.get(id.index()).cloned().flatten();
-        match (of(x), of(y)) {
-            (Some(x), Some(y)) => x.iter().zip(&y).any(|(&a, &b)| !combine(a, b).is_finite()),
-            _ => false,
-        }
+        combined
+            .iter()
+            .any(|&(i, j, combine)| match (of(i), of(j)) {
+                (Some(x), Some(y)) => x.iter().zip(&y).any(|(&a, &b)| !combine(a, b).is_finite()),
+                _ => false,
+            })
     }
 
     fn expr(&mut self, expr: &ir::Expr) -> Result<Expr, WgslError> {
