@@ -124,7 +124,10 @@ pub fn run() -> i32 {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { 2 } else { 0 };
+            // SPEC §8: every error exits with status 1, a malformed command
+            // line included (clap's own convention is 2); `--help` and
+            // `--version` are not errors.
+            return if e.use_stderr() { 1 } else { 0 };
         }
     };
     let result = match cli.command {

@@ -1,7 +1,9 @@
 //! `wrinkle`: the command line (SPEC §10).
 //!
-//! Exit status: 0 on success, 1 on any user error (diagnostics, bad
-//! arguments, unwritable outputs), 2 for command-line syntax errors (clap).
+//! Exit status: 0 on success (and for `--help`, `--version`), 1 on any
+//! error: diagnostics, bad arguments, command-line syntax (SPEC §8 says
+//! every error exits with 1, so clap's usual 2 is not used), unwritable
+//! outputs.
 
 mod cli;
 mod cmd_bake;

@@ -204,9 +204,10 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
-    // Command-line syntax errors are clap's: status 2.
+    // Command-line syntax errors are errors too: status 1 (SPEC §8).
     let o = bake(&file, &["--convention", "sideways", "--normal-map", n]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sideways"), "{}", stderr(&o));
     assert_eq!(entries(&dir), ["bad.bump", "flat.bump", "shader.bump"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }

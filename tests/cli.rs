@@ -221,6 +221,19 @@ fn missing_files_and_bad_points_are_user_errors() {
     let o = wrinkle(&["eval", "-", "--at", "0.5"], Some(PRODUCT));
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("expected U,V"));
+    // A malformed command line is an error like any other: status 1, not
+    // clap's 2; asking for help is not an error.
+    for args in [
+        &["eval", "-"][..],
+        &["eval", "-", "--at", "0.5,0.5", "--backend", "gpu"],
+        &["frobnicate"],
+        &[],
+    ] {
+        let o = wrinkle(args, Some(PRODUCT));
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--help"), "{args:?}: {}", stderr(&o));
+    }
+    assert_eq!(wrinkle(&["--help"], None).status.code(), Some(0));
 }
 
 #[test]
