@@ -285,3 +285,26 @@ fn awkward_encodings_through_the_command_line() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("<stdin>:2:1"), "{}", stderr(&o));
 }
+
+#[test]
+fn thousands_of_errors_on_one_line_render_a_bounded_report() {
+    // Each rendered diagnostic repeats its source line: 4,000 errors on one
+    // 48 KB line once printed 770 MB. Only the first 100 are rendered.
+    let source = format!(
+        "fn height(u: float, v: float) -> float {{ {}return u; }}\n",
+        "let s = u * 2.0; ".repeat(4000)
+    );
+    let started = Instant::now();
+    let err = wrinkle_compiler::compile(&source, "many.bump")
+        .err()
+        .expect("duplicate names are errors");
+    let text = err.render();
+    assert!(started.elapsed() < FIVE_SECONDS, "{:?}", started.elapsed());
+    let shown = text.matches("--> many.bump:").count();
+    assert_eq!(shown, wrinkle_compiler::diag::MAX_RENDERED, "{shown}");
+    assert!(
+        text.contains("3899 more diagnostics not shown (only the first 100 are)"),
+        "{}",
+        &text[text.len().saturating_sub(300)..]
+    );
+}

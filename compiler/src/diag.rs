@@ -194,6 +194,11 @@ impl SourceMap {
 
 /// Renders diagnostics like rustc: `error: …`, `--> file:line:col`, the
 /// source line with the span underlined, then help and notes.
+/// The most diagnostics [`render`] writes out; the rest are counted in a
+/// closing line. Each rendering repeats its source line, so thousands of
+/// errors on one long line would otherwise print gigabytes.
+pub const MAX_RENDERED: usize = 100;
+
 pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
     let mut files = SimpleFiles::new();
     let ids: Vec<usize> = sources
@@ -206,7 +211,7 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
         ..term::Config::default()
     };
     let mut out = String::new();
-    for d in diagnostics {
+    for d in diagnostics.iter().take(MAX_RENDERED) {
         let mut diag = match d.severity {
             Severity::Error => cs::Diagnostic::error(),
             Severity::Warning => cs::Diagnostic::warning(),
@@ -240,6 +245,13 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
                 out.push_str(&format!("error: {}\n", d.message));
             }
         }
+    }
+    if let Some(hidden) = diagnostics.len().checked_sub(MAX_RENDERED)
+        && hidden > 0
+    {
+        out.push_str(&format!(
+            "error: {hidden} more diagnostics not shown (only the first {MAX_RENDERED} are)\n"
+        ));
     }
     out
 }
