@@ -295,9 +295,9 @@ fn thousands_of_errors_on_one_line_render_a_bounded_report() {
         "let s = u * 2.0; ".repeat(4000)
     );
     let started = Instant::now();
-    let err = wrinkle_compiler::compile(&source, "many.bump")
-        .err()
-        .expect("duplicate names are errors");
+    let Err(err) = wrinkle_compiler::compile(&source, "many.bump") else {
+        panic!("duplicate names are errors");
+    };
     let text = err.render();
     assert!(started.elapsed() < FIVE_SECONDS, "{:?}", started.elapsed());
     let shown = text.matches("--> many.bump:").count();

@@ -389,7 +389,7 @@ impl Lowerer<'_, '_> {
         };
         let difference: fn(f32, f32) -> f32 = |x, y| y - x;
         let product: fn(f32, f32) -> f32 = |x, y| x * y;
-        let combined: &[(usize, usize, fn(f32, f32) -> f32)] = match builtin {
+        let combined: &[OperandPair] = match builtin {
             Builtin::Mix => &[(0, 1, difference)],
             Builtin::Smoothstep => &[(0, 1, difference), (0, 2, difference)],
             Builtin::Fma => &[(0, 1, product)],
@@ -667,3 +667,6 @@ impl Lowerer<'_, '_> {
         })
     }
 }
+
+/// Two operand positions of a builtin and how its lowering combines them.
+type OperandPair = (usize, usize, fn(f32, f32) -> f32);
