@@ -232,6 +232,79 @@ fn compile_times_are_reported() {
     // The kernels compile on threads of their own, so the total covers the
     // slowest one, not the sum.
     assert!(t.total >= t.height.max(t.height_grad).max(albedo));
+    assert_eq!(t.large_kernels, 0);
+}
+
+/// A long straight-line kernel (3,000 terms, over 40,000 Cranelift
+/// instructions for `height_grad`) goes to the single-pass register
+/// allocator, whose time is linear in the kernel (the backtracking one took
+/// seconds on such programs), and its code is as right as the other's:
+/// every operation here is exactly rounded on both sides, so the JIT and
+/// the interpreter agree to the bit.
+#[test]
+fn very_large_kernels_compile_single_pass_and_agree() {
+    let body: Vec<String> = (1..=1000)
+        .map(|i| format!("sqrt(x * x + {i}.0) - floor(x * {i}.0)"))
+        .collect();
+    let source = format!(
+        "fn f(x: float) -> float {{ return {}; }}
+         fn height(u: float, v: float) -> float {{ return f(u) + f(v + 0.5) * f(u - v); }}",
+        body.join(" + ")
+    );
+    let shader = wrinkle_compiler::compile(&source, "large.bump")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let jit =
+        JitShader::compile_entries(&shader.module, JitOptions::default(), &[Entry::HeightGrad])
+            .unwrap();
+    assert_eq!(
+        jit.compile_time().large_kernels,
+        1,
+        "{:?}",
+        jit.compile_time()
+    );
+    let params = shader.default_params();
+    let u = [0.1f32, -3.5, 1000.0, 0.731, 0.0];
+    let v = [0.2f32, 7.25, -999.0, 0.118, 0.0];
+    let (mut f, mut fu, mut fv) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+    jit.eval_grad(&params, &u, &v, &mut f, &mut fu, &mut fv)
+        .unwrap();
+    for i in 0..u.len() {
+        let want = shader.eval_grad(&params, u[i], v[i]).unwrap();
+        let got = [f[i], fu[i], fv[i]];
+        assert_eq!(
+            got.map(f32::to_bits),
+            want.map(f32::to_bits),
+            "{i}: {got:?} vs {want:?}"
+        );
+    }
+}
+
+/// Past 256 optional branches a kernel computes the cold wide reduction of
+/// an unbounded `sin` without a branch (both reductions, one select): 400
+/// fast `sin`s, small and beyond the fast reduction's range (131072 < |x| <
+/// 2³², where the wide reduction is exact), agree with the interpreter to
+/// the fast flavour's few ulps per term.
+#[test]
+fn sines_past_the_branch_budget_reduce_the_same_way() {
+    let body: Vec<String> = (1..=400).map(|i| format!("sin(u * {i}.0 + v)")).collect();
+    let source = format!(
+        "fn height(u: float, v: float) -> float {{ return {}; }}",
+        body.join(" + ")
+    );
+    let shader = wrinkle_compiler::compile(&source, "sines.bump")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let jit =
+        JitShader::compile_entries(&shader.module, JitOptions::FAST, &[Entry::Height]).unwrap();
+    let params = shader.default_params();
+    let u = [0.1f32, -3.5, 1000.0, 400.0, 2.0e5, -7.5e6, 0.0, 1.0e7];
+    let v = [0.2f32, 7.25, -999.0, 1.0e5, 0.0, 3.0, 2.0e6, 0.5];
+    let mut f = [0.0f32; 8];
+    jit.eval_height(&params, &u, &v, &mut f).unwrap();
+    for i in 0..u.len() {
+        let want = shader.eval_grad(&params, u[i], v[i]).unwrap()[0];
+        // 400 terms, each within a few ulps of 1.
+        assert!((f[i] - want).abs() <= 2e-4, "{i}: {} vs {want}", f[i]);
+    }
 }
 
 #[test]

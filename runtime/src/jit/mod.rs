@@ -134,6 +134,9 @@ pub struct CompileTimes {
     pub height_grad: Duration,
     pub albedo: Option<Duration>,
     pub total: Duration,
+    /// Kernels over [`LARGE_KERNEL_INSTRUCTIONS`], given the single-pass
+    /// register allocator.
+    pub large_kernels: usize,
 }
 
 /// A shader compiled to native code.
@@ -199,6 +202,8 @@ struct CompiledKernel {
     relocs: Vec<ModuleReloc>,
     /// Lowering plus code generation, on the kernel's own thread.
     elapsed: Duration,
+    /// Over [`LARGE_KERNEL_INSTRUCTIONS`].
+    large: bool,
 }
 
 fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
@@ -211,6 +216,7 @@ fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
 /// Lowers `function` and compiles it for `isa` (runs on a worker thread).
 fn compile_kernel(
     isa: &dyn TargetIsa,
+    large_isa: &dyn TargetIsa,
     function: &ir::Function,
     params: &[ir::Param],
     features: Features,
@@ -227,6 +233,8 @@ fn compile_kernel(
             message: e.message,
         }
     })?;
+    let large = ctx.func.dfg.num_insts() > LARGE_KERNEL_INSTRUCTIONS;
+    let isa = if large { large_isa } else { isa };
     let alignment = ctx
         .compile(isa, &mut ControlPlane::default())
         .map_err(|e| codegen_error(function, &format!("{:?}", e.inner)))?
@@ -246,13 +254,27 @@ fn compile_kernel(
         alignment: u64::from(alignment),
         relocs,
         elapsed: started.elapsed(),
+        large,
     })
 }
 
-fn host_isa() -> Result<OwnedTargetIsa, JitError> {
+/// Kernels with more Cranelift instructions than this (the largest example's
+/// are ~4,000) get the single-pass register allocator. regalloc2's
+/// backtracking allocator degrades on very long straight-line kernels: a
+/// value live across all of it conflicts with tens of thousands of others,
+/// and the allocator then clears a conflict set of that capacity for every
+/// bundle it places, so a 4,000-`sin` program (180,000 instructions, far
+/// below the language's size limit) took 6–8 s. Single-pass allocation is
+/// linear; its code spills more (the rock ran 24% slower), which only
+/// programs this large pay.
+pub const LARGE_KERNEL_INSTRUCTIONS: usize = 40_000;
+
+/// The host ISA; `regalloc` is Cranelift's `regalloc_algorithm`.
+fn host_isa(regalloc: &str) -> Result<OwnedTargetIsa, JitError> {
     let mut flags = settings::builder();
     let host = |e: settings::SetError| JitError::Host(e.to_string());
     flags.set("opt_level", "speed").map_err(host)?;
+    flags.set("regalloc_algorithm", regalloc).map_err(host)?;
     // Cranelift's IR verifier costs compile time; the lowering is tested
     // against it, so only debug builds keep it as a safety net.
     let verify = if cfg!(debug_assertions) {
@@ -308,7 +330,8 @@ impl JitShader {
             function: "(module)".into(),
             message: e.to_string(),
         })?;
-        let isa = host_isa()?;
+        let isa = host_isa("backtracking")?;
+        let large_isa = host_isa("single_pass")?;
         let features = Features {
             fma: options.allow_fma && isa.has_native_fma(),
             fast_math: options.fast_math,
@@ -347,8 +370,11 @@ impl JitShader {
                 .map(|&(_, function, id)| {
                     let signature = &signature;
                     let params = &module.params;
+                    let large_isa = &*large_isa;
                     scope.spawn(move || {
-                        compile_kernel(isa, function, params, features, frontend, signature, id)
+                        compile_kernel(
+                            isa, large_isa, function, params, features, frontend, signature, id,
+                        )
                     })
                 })
                 .collect();
@@ -367,6 +393,7 @@ impl JitShader {
             jit.define_function_bytes(id, kernel.alignment, &kernel.bytes, &kernel.relocs)
                 .map_err(|e| codegen_error(function, &format!("{e:?}")))?;
             kernels[entry.index()] = Some(entries.len());
+            times.large_kernels += usize::from(kernel.large);
             entries.push((id, function.ret_ty.width()));
             match entry {
                 Entry::Height => times.height = kernel.elapsed,

@@ -42,7 +42,19 @@ pub(super) struct Emit<'a> {
     /// A zero the optimizer cannot see through (see `splat_const`), as i64
     /// and i32.
     opaque_zero: Option<(Value, Value)>,
+    /// Branches this kernel may still spend on code placement and cold
+    /// paths ([`Emit::take_optional_branch`]).
+    optional_branches_left: u32,
 }
+
+/// How many optional branch structures (order anchors, the cold wide
+/// reduction of an unbounded `sin`/`cos`) one kernel may contain; each is
+/// three blocks. The largest example needs about 40. Register allocation
+/// keeps liveness per block over all values, so its cost grows with
+/// blocks × values: a 4,000-`sin` program (far below the size limit) took
+/// 8 s to compile with a branch per `sin`. Past the budget the same
+/// results are computed without branches.
+const OPTIONAL_BRANCH_BUDGET: u32 = 256;
 
 impl<'a> Emit<'a> {
     pub(super) fn new(b: FunctionBuilder<'a>, features: Features) -> Self {
@@ -52,7 +64,18 @@ impl<'a> Emit<'a> {
             consts: HashMap::new(),
             const_anchor: None,
             opaque_zero: None,
+            optional_branches_left: OPTIONAL_BRANCH_BUDGET,
         }
+    }
+
+    /// Whether one more optional branch fits in [`OPTIONAL_BRANCH_BUDGET`]
+    /// (and takes it).
+    pub(super) fn take_optional_branch(&mut self) -> bool {
+        let Some(left) = self.optional_branches_left.checked_sub(1) else {
+            return false;
+        };
+        self.optional_branches_left = left;
+        true
     }
 
     /// From now on, constants go before `anchor` (a terminator in a block
@@ -75,6 +98,9 @@ impl<'a> Emit<'a> {
     /// markedly slower without such pins (measured: the precise `sin`/`cos`
     /// of fbm and the domain warp 1.45× slower).
     pub(super) fn order_anchor(&mut self, x: Value) {
+        if !self.take_optional_branch() {
+            return;
+        }
         let bits = self.as_i(x);
         let any = self.b.ins().vany_true(bits);
         let taken = self.b.create_block();

@@ -212,6 +212,15 @@ impl Emit<'_> {
         let ax = self.fabs(x);
         let small = self.fcmp_k(FloatCC::LessThanOrEqual, ax, TRIG_FAST_LIMIT);
         let all_small = self.b.ins().vall_true(small);
+        if !self.take_optional_branch() {
+            // The same choice for the whole vector, made by selects: both
+            // reductions always run.
+            let (r_fast, k_fast) = self.reduce_pio2_fused(x);
+            let (r_wide, k_wide) = self.reduce_pio2_wide(x);
+            let r = self.b.ins().select(all_small, r_fast, r_wide);
+            let k = self.b.ins().select(all_small, k_fast, k_wide);
+            return (r, k);
+        }
         let fast = self.b.create_block();
         let wide = self.b.create_block();
         let merge = self.b.create_block();
