@@ -213,10 +213,17 @@ fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
     }
 }
 
-/// Lowers `function` and compiles it for `isa` (runs on a worker thread).
+/// The host ISA twice: with the backtracking register allocator, and with
+/// the single-pass one for kernels over [`LARGE_KERNEL_INSTRUCTIONS`].
+#[derive(Clone, Copy)]
+struct KernelIsas<'a> {
+    default: &'a dyn TargetIsa,
+    large: &'a dyn TargetIsa,
+}
+
+/// Lowers `function` and compiles it for the host (runs on a worker thread).
 fn compile_kernel(
-    isa: &dyn TargetIsa,
-    large_isa: &dyn TargetIsa,
+    isas: KernelIsas<'_>,
     function: &ir::Function,
     params: &[ir::Param],
     features: Features,
@@ -234,7 +241,7 @@ fn compile_kernel(
         }
     })?;
     let large = ctx.func.dfg.num_insts() > LARGE_KERNEL_INSTRUCTIONS;
-    let isa = if large { large_isa } else { isa };
+    let isa = if large { isas.large } else { isas.default };
     let alignment = ctx
         .compile(isa, &mut ControlPlane::default())
         .map_err(|e| codegen_error(function, &format!("{:?}", e.inner)))?
@@ -363,18 +370,18 @@ impl JitShader {
         // a three-kernel shader compiles in about the time of its largest
         // kernel plus half the rest. The machine code is then copied into
         // the module in a fixed order.
-        let isa = jit.isa();
+        let isas = KernelIsas {
+            default: jit.isa(),
+            large: &*large_isa,
+        };
         let compiled: Vec<Result<CompiledKernel, JitError>> = std::thread::scope(|scope| {
             let handles: Vec<_> = jobs
                 .iter()
                 .map(|&(_, function, id)| {
                     let signature = &signature;
                     let params = &module.params;
-                    let large_isa = &*large_isa;
                     scope.spawn(move || {
-                        compile_kernel(
-                            isa, large_isa, function, params, features, frontend, signature, id,
-                        )
+                        compile_kernel(isas, function, params, features, frontend, signature, id)
                     })
                 })
                 .collect();
