@@ -245,6 +245,11 @@ fn cases() -> Vec<Case> {
         case(F::Cos, -1e9, 1e9, TRIG, 0.0),
         case(F::Tan, -64.0, 64.0, 4.0, 1e-7),
         case(F::Tan, -1e-3, 1e-3, 4.0, 0.0),
+        // sin/cos's reductions, exact to 2³² (Cephes' own was 65 ulp off at
+        // 1.04e6).
+        case(F::Tan, -1e4, 1e4, 4.0, 1e-7),
+        case(F::Tan, -1e7, 1e7, 4.0, 1e-7),
+        case(F::Tan, -1e9, 1e9, 4.0, 1e-7),
         case(F::Asin, -1.0, 1.0, 4.0, 0.0),
         case(F::Acos, -1.0, 1.0, 4.0, 0.0),
         case(F::Atan, -100.0, 100.0, 4.0, 0.0),

@@ -13,8 +13,9 @@
 //!   minimax polynomials; `exp` is the f32 kernel `sinh`/`cosh`/`tanh` use.
 //!   `exp2 log log2 pow` stay precise.
 //!
-//! In both, `sin` and `cos` of one operand share one reduction, and the
-//! rest (`tan asin acos atan atan2 sinh cosh tanh`) are the classic Cephes
+//! In both, `sin` and `cos` of one operand share one reduction (`tan` is
+//! their quotient, so it inherits their exact reduction), and the
+//! rest (`asin acos atan atan2 sinh cosh tanh`) are the classic Cephes
 //! single-precision kernels (Moshier; coefficients are Cephes' published
 //! values in their shortest f32 form): Cody–Waite range reduction and a
 //! short minimax polynomial. Lanes are combined by masks; the only
@@ -24,10 +25,15 @@
 //! compare + select.
 //!
 //! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): the
-//! f64-based functions ≤ 0.5 ulp; fast `sin cos` ≤ 1.6 ulp and fast `exp`
-//! ≤ 1 ulp at every argument; the Cephes ones ≤ 2.5 ulp (`atan2` ≤ 3.1).
-//! `tan` reduces exactly for |x| < ~1.6e6 (multiples of π/2 split into
-//! 4-bit f32 pieces so `k·piece` is exact).
+//! f64-based functions ≤ 0.5 ulp; fast `exp` ≤ 1 ulp; fast `sin cos` ≤ 1.6
+//! ulp and `tan` ≤ 1.9 ulp for |x| < 2³². Beyond 2³² (where an f32 is a
+//! multiple of 512) the f64 reduction is no longer exact, so `sin`, `cos`
+//! and `tan` of such arguments are those of x clamped to ±2³²: finite and
+//! in range, but not libm's values. Exact reduction there (Payne–Hanek)
+//! would need a table of 2/π bits per exponent; a libm call on a cold path
+//! was tried and made ripples 10% slower (every vector register is
+//! caller-saved, which the register allocator pays for everywhere). The
+//! Cephes ones are ≤ 2.5 ulp (`atan2` ≤ 3.1).
 
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{InstBuilder, Value, types};
@@ -40,17 +46,6 @@ const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
 const PI: f32 = std::f32::consts::PI;
 const LOG2_E: f32 = std::f32::consts::LOG2_E;
 const SQRT_2: f32 = std::f32::consts::SQRT_2;
-
-/// π/2 as a sum of f32 pieces: five of at most 4 significant bits (so `k·p`
-/// is exact for |k| < 2^20) and a full-precision tail.
-const PIO2_PIECES: [u32; 6] = [
-    0x3fc0_0000, // 1.5
-    0x3d90_0000, // 0.0703125
-    0x39f0_0000, // 4.5776367e-4
-    0x37d0_0000, // 2.4795532e-5
-    0x35a0_0000, // 1.1920929e-6
-    0x33a2_2169, // 7.54979e-8
-];
 
 /// ln 2 split for the exp reduction: the high part, 0.693359375 exactly, has
 /// 9 bits so `k·hi` is exact for the |k| ≤ 150 that matter.
@@ -128,14 +123,6 @@ const SIN_COEFFS_WIDE: [f64; 6] = [
     0.008333333330940365,
     -0.16666666666658467,
 ];
-const TAN_COEFFS: [f32; 6] = [
-    0.009385402,
-    0.0031199222,
-    0.024430135,
-    0.05341128,
-    0.133388,
-    0.33333156,
-];
 const ASIN_COEFFS: [f32; 5] = [0.0421632, 0.02418131, 0.045470025, 0.074953005, 0.16666752];
 const ATAN_COEFFS: [f32; 4] = [0.08053745, -0.13877685, 0.19977711, -0.3333295];
 const EXP_COEFFS: [f32; 6] = [
@@ -161,25 +148,6 @@ impl Emit<'_> {
     fn keep_zero_sign(&mut self, y: Value, x: Value) -> Value {
         let sign = self.sign_of(x);
         self.b.ins().bor(y, sign)
-    }
-
-    /// `x = k·π/2 + r` with |r| ≤ π/4 (plus rounding); returns `(r, k)` (for tan).
-    fn reduce_pio2(&mut self, x: Value) -> (Value, Value) {
-        let y = self.mul_k(x, FRAC_2_PI);
-        let (kf, k) = self.round_magic(y);
-        (self.minus_pio2_multiple(x, kf), k)
-    }
-
-    /// `x - n·(π/2)` for an integer-valued `nf` (exact products, see
-    /// [`PIO2_PIECES`]).
-    fn minus_pio2_multiple(&mut self, x: Value, nf: Value) -> Value {
-        let mut r = x;
-        for bits in PIO2_PIECES {
-            let piece = self.fbits(bits);
-            let p = self.mul(nf, piece);
-            r = self.sub(r, p);
-        }
-        r
     }
 
     /// `x = k·π/2 + r` for `sin`/`cos`: returns `r` (|r| ≤ π/4 plus
@@ -502,20 +470,13 @@ impl Emit<'_> {
         }
     }
 
+    /// `tan = sin / cos` of one shared reduction, exact to 2³² like theirs
+    /// (Cephes' `tanf` with its own f32 reduction was 2 ulp near 0 but 65
+    /// ulp at 1.04e6). A program that also takes `sin` or `cos` of the
+    /// same operand shares the kernel.
     pub(super) fn tan(&mut self, x: Value) -> Value {
-        let (r, k) = self.reduce_pio2(x);
-        let z = self.mul(r, r);
-        let p = self.poly(z, &TAN_COEFFS);
-        let rz = self.mul(r, z);
-        let t = self.madd(rz, p, r);
-        let t = self.keep_zero_sign(t, r);
-        let minus_one = self.f(-1.0);
-        let cot = self.div(minus_one, t);
-        let one = self.i(1);
-        let odd_bit = self.and(k, one);
-        let zero = self.i(0);
-        let odd = self.icmp(IntCC::NotEqual, odd_bit, zero);
-        self.sel(odd, cot, t)
+        let (s, c) = self.sin_cos_pair(x, false);
+        self.div(s, c)
     }
 
     /// The shared asin kernel: for |x| ≤ 0.5 `asin(x)`; above, the half-angle
