@@ -101,6 +101,82 @@ fn analytic_shaders_agree_with_the_cpu() {
     assert!(on_gpu.normals.iter().all(|&n| n == [128, 128, 255]));
 }
 
+/// Found by an audit: the GPU computed `v = 1 - (j + 0.5)/H` in f32 (two
+/// roundings, 1-2 ulps off in 40% of rows), which moved discontinuities a
+/// pixel; and it normalized the normal in f32, so gradients whose squares
+/// overflow, tiny gradients with a tiny scale and non-finite gradients gave
+/// (128, 128, 128) where the CPU gives the direction or a flat normal.
+#[test]
+fn pixel_centres_and_extreme_gradients_match_the_cpu() {
+    let Some(gpu) = gpu("pixel_centres_and_extreme_gradients_match_the_cpu") else {
+        return;
+    };
+    // The sample points themselves, bit for bit (heights are u and v).
+    for (w, h) in [(1, 1000), (1000, 1), (7, 5)] {
+        for source in [
+            "fn height(u: float, v: float) -> float { return v; }",
+            "fn height(u: float, v: float) -> float { return u; }",
+        ] {
+            let m = module(source);
+            let (cpu, on_gpu) = both(
+                &gpu,
+                &m,
+                &ParamValues::defaults(&m),
+                &BakeOptions::new(w, h),
+            );
+            for (k, (a, b)) in cpu.heights.iter().zip(&on_gpu.heights).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{w}x{h} {source}: pixel {k}: {a} vs {b}"
+                );
+            }
+        }
+    }
+    let m = module("fn height(u: float, v: float) -> float { return step(v, 0.1); }");
+    let (cpu, on_gpu) = both(
+        &gpu,
+        &m,
+        &ParamValues::defaults(&m),
+        &BakeOptions::new(1, 5),
+    );
+    assert_eq!(cpu.heights, on_gpu.heights);
+    let extreme = [
+        (
+            "fn height(u: float, v: float) -> float { return u * 3.0e19; }",
+            1.0,
+        ),
+        (
+            "fn height(u: float, v: float) -> float { return v * 1.0e38 * 10.0; }",
+            1.0,
+        ),
+        (
+            "fn height(u: float, v: float) -> float { return v * (u - u) / (u - u); }",
+            1.0,
+        ),
+        (
+            "fn height(u: float, v: float) -> float { return u * 1.0e-30; }",
+            1.0e-30,
+        ),
+    ];
+    for (source, scale) in extreme {
+        let m = module(source);
+        let opts = BakeOptions {
+            scale,
+            ..BakeOptions::new(5, 3)
+        };
+        let (cpu, on_gpu) = both(&gpu, &m, &ParamValues::defaults(&m), &opts);
+        for (k, (a, b)) in cpu.normals.iter().zip(&on_gpu.normals).enumerate() {
+            for c in 0..3 {
+                assert!(
+                    a[c].abs_diff(b[c]) <= 1,
+                    "{source}: pixel {k} normal CPU {a:?} GPU {b:?}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn examples_agree_with_the_cpu() {
     let Some(gpu) = gpu("examples_agree_with_the_cpu") else {

@@ -265,6 +265,23 @@ fn compile_kernel(
     })
 }
 
+/// `u` of pixel column `i` of a `width`-wide grid, `(i + 0.5)/width`
+/// (SPEC §9), correctly rounded: `i + 0.5` and `width` are exact in f32
+/// below 2²³, so this is one IEEE division, the same on the CPU and in the
+/// GPU bake kernel.
+pub fn pixel_u(i: u32, width: u32) -> f32 {
+    (i as f32 + 0.5) / width as f32
+}
+
+/// `v` of pixel row `j` (from the top) of a `height`-tall grid,
+/// `1 − (j + 0.5)/height`, computed as `((height − j) − 0.5)/height`: one
+/// correctly rounded division like [`pixel_u`], where `1 − (j + 0.5)/height`
+/// in f32 rounds twice (1–2 ulps off in 40% of rows, which moved a
+/// discontinuity such as `step(v, 0.1)` by a pixel between CPU and GPU).
+pub fn pixel_v(j: u32, height: u32) -> f32 {
+    (height.saturating_sub(j) as f32 - 0.5) / height as f32
+}
+
 /// Kernels with more Cranelift instructions than this (the largest example's
 /// are ~4,000) get the single-pass register allocator. regalloc2's
 /// backtracking allocator degrades on very long straight-line kernels: a
@@ -642,9 +659,10 @@ impl JitShader {
         if count == 0 {
             return Ok(());
         }
-        let u_row: Vec<f32> = (0..width)
-            .map(|i| ((i as f64 + 0.5) / width as f64) as f32)
-            .collect();
+        // Sides are u32 on the GPU and far below 2²³ in practice; a
+        // larger one (which would round) is the caller's choice.
+        let side = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let u_row: Vec<f32> = (0..width).map(|i| pixel_u(side(i), side(width))).collect();
         // Split every output into rows and hand whole rows to the workers.
         let mut rows: Vec<Vec<&mut [f32]>> = (0..height)
             .map(|_| Vec::with_capacity(outs.len()))
@@ -661,7 +679,7 @@ impl JitShader {
             .enumerate()
             .with_min_len(rows_per_task)
             .try_for_each(|(j, mut row)| {
-                let v = (1.0 - (j as f64 + 0.5) / height as f64) as f32;
+                let v = pixel_v(side(j), side(height));
                 let v_row = vec![v; width];
                 self.eval_words(entry, &words, &u_row, &v_row, &mut row)
             })

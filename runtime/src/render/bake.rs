@@ -211,17 +211,7 @@ impl From<GpuError> for BakeError {
     }
 }
 
-/// `u` of pixel column `i` of a `width`-wide map: `(i + 0.5)/width`,
-/// rounded once from the exact quotient.
-pub fn pixel_u(i: u32, width: u32) -> f32 {
-    ((f64::from(i) + 0.5) / f64::from(width)) as f32
-}
-
-/// `v` of pixel row `j` (from the top) of a `height`-tall map:
-/// `1 − (j + 0.5)/height`, rounded once.
-pub fn pixel_v(j: u32, height: u32) -> f32 {
-    (1.0 - (f64::from(j) + 0.5) / f64::from(height)) as f32
-}
+pub use crate::jit::{pixel_u, pixel_v};
 
 /// `round(clamp(c, 0, 1) · 255)`, half away from zero (NaN → 0). Computed in
 /// f64, where `c · 255` is exact for every f32 `c`.
@@ -439,7 +429,7 @@ fn bake_albedo(@builtin(global_invocation_id) id: vec3<u32>) {{
         return;
     }}
     let u = (f32(id.x) + 0.5) / f32(width);
-    let v = 1.0 - (f32(id.y) + 0.5) / f32(height);
+    let v = (f32(height - id.y) - 0.5) / f32(height);
     let c = {albedo}(vec2<f32>(u, v));
     bake_albedo_rgba[id.y * width + id.x] = bake_albedo_channel(c.x)
         | (bake_albedo_channel(c.y) << 8u)

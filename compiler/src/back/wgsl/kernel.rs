@@ -138,7 +138,8 @@ pub(super) struct BakeNames {
 }
 
 /// Adds the `bake` compute entry point: pixel (i, j) of a W×H grid samples
-/// `u = (i + 0.5) / W`, `v = 1 - (j + 0.5) / H` and writes `F` to
+/// `u = (i + 0.5) / W`, `v = ((H - j) - 0.5) / H` (= `1 - (j + 0.5) / H`,
+/// rounded once) and writes `F` to
 /// `heights[j*W + i]` and the tangent-space normal
 /// `normalize(-F_u, -F_v, S)` (green flipped when `convention != 0`,
 /// DirectX), encoded `round(clamp(0.5*n + 0.5, 0, 1) * 255)`, to
@@ -259,16 +260,17 @@ pub(super) fn add_bake_kernel(
     let pixel = b.add(row_start, i);
     b.name(pixel, "pixel");
     let half = b.f32(0.5);
-    let one = b.f32(1.0);
     let i_float = b.convert(i, ScalarKind::Float);
     let i_centre = b.add(i_float, half);
     let width_float = b.convert(width, ScalarKind::Float);
     let u = b.div(i_centre, width_float);
-    let j_float = b.convert(j, ScalarKind::Float);
-    let j_centre = b.add(j_float, half);
+    // v = ((H - j) - 0.5) / H: one correctly rounded division, as on the
+    // CPU (`1 - (j + 0.5)/H` rounds twice).
+    let rows_below = b.binary(naga::BinaryOperator::Subtract, height, j);
+    let rows_float = b.convert(rows_below, ScalarKind::Float);
+    let v_centre = b.sub(rows_float, half);
     let height_float = b.convert(height, ScalarKind::Float);
-    let down = b.div(j_centre, height_float);
-    let v = b.sub(one, down);
+    let v = b.div(v_centre, height_float);
     let uv = b.compose(types.vec2, vec![u, v]);
     b.name(uv, "uv");
     let grad = b
@@ -286,10 +288,37 @@ pub(super) fn add_bake_kernel(
 
     let f_u = b.index(grad, 1);
     let f_v = b.index(grad, 2);
+    // As the CPU encoder does in f64: a non-finite gradient bakes flat
+    // (tested on the bits, since WGSL may assume floats are finite), and
+    // the vector is divided by its largest component before normalizing,
+    // so gradients past 1e19 (whose squares overflow f32) or tiny ones
+    // with a tiny scale keep their direction.
+    let exponent_mask = b.u32(0x7f80_0000);
+    let u_bits = b.bitcast(f_u, ScalarKind::Uint);
+    let v_bits = b.bitcast(f_v, ScalarKind::Uint);
+    let u_exponent = b.binary(naga::BinaryOperator::And, u_bits, exponent_mask);
+    let v_exponent = b.binary(naga::BinaryOperator::And, v_bits, exponent_mask);
+    let u_nonfinite = b.eq(u_exponent, exponent_mask);
+    let v_nonfinite = b.eq(v_exponent, exponent_mask);
+    let nonfinite = b.or(u_nonfinite, v_nonfinite, 1);
+    let abs_u = b.math1(naga::MathFunction::Abs, f_u);
+    let abs_v = b.math1(naga::MathFunction::Abs, f_v);
+    // Compare and select, not WGSL's `max` (the module calls none of the
+    // builtins whose NaN rules differ from the language's).
+    let v_larger = b.gt(abs_v, abs_u);
+    let largest_uv = b.select(v_larger, abs_v, abs_u);
+    let scale_larger = b.gt(scale, largest_uv);
+    let largest = b.select(scale_larger, scale, largest_uv);
     let minus_f_u = b.neg(f_u);
     let minus_f_v = b.neg(f_v);
     let raw_normal = b.compose(types.vec3, vec![minus_f_u, minus_f_v, scale]);
-    let normal = b.normalize(raw_normal, 3);
+    let largest_3 = b.splat(largest, 3);
+    let balanced = b.div(raw_normal, largest_3);
+    let unit_normal = b.normalize(balanced, 3);
+    let zero_f = b.f32(0.0);
+    let one_f = b.f32(1.0);
+    let flat = b.compose(types.vec3, vec![zero_f, zero_f, one_f]);
+    let normal = b.select(nonfinite, flat, unit_normal);
     b.name(normal, "normal");
     let normal_x = b.index(normal, 0);
     let normal_y = b.index(normal, 1);
