@@ -58,6 +58,12 @@ fn assert_agree(cpu: &BakedMaps, gpu: &BakedMaps, height_scale: f32, what: &str)
     }
 }
 
+/// [`both`] for a source with default params.
+fn both_source(gpu: &Gpu, source: &str, opts: &BakeOptions) -> (BakedMaps, BakedMaps) {
+    let m = module(source);
+    both(gpu, &m, &ParamValues::defaults(&m), opts)
+}
+
 fn both(gpu: &Gpu, m: &Module, params: &ParamValues, opts: &BakeOptions) -> (BakedMaps, BakedMaps) {
     let shader = JitShader::compile(m).unwrap();
     let cpu = bake_cpu(&shader, params, opts).unwrap();
@@ -91,13 +97,8 @@ fn analytic_shaders_agree_with_the_cpu() {
         }
     }
     // The flat shader is exactly flat on the GPU too.
-    let m = module("fn height(u: float, v: float) -> float { return 0.25; }");
-    let (_, on_gpu) = both(
-        &gpu,
-        &m,
-        &ParamValues::defaults(&m),
-        &BakeOptions::new(9, 9),
-    );
+    let flat = "fn height(u: float, v: float) -> float { return 0.25; }";
+    let (_, on_gpu) = both_source(&gpu, flat, &BakeOptions::new(9, 9));
     assert!(on_gpu.normals.iter().all(|&n| n == [128, 128, 255]));
 }
 
@@ -117,13 +118,7 @@ fn pixel_centres_and_extreme_gradients_match_the_cpu() {
             "fn height(u: float, v: float) -> float { return v; }",
             "fn height(u: float, v: float) -> float { return u; }",
         ] {
-            let m = module(source);
-            let (cpu, on_gpu) = both(
-                &gpu,
-                &m,
-                &ParamValues::defaults(&m),
-                &BakeOptions::new(w, h),
-            );
+            let (cpu, on_gpu) = both_source(&gpu, source, &BakeOptions::new(w, h));
             for (k, (a, b)) in cpu.heights.iter().zip(&on_gpu.heights).enumerate() {
                 assert_eq!(
                     a.to_bits(),
@@ -133,13 +128,8 @@ fn pixel_centres_and_extreme_gradients_match_the_cpu() {
             }
         }
     }
-    let m = module("fn height(u: float, v: float) -> float { return step(v, 0.1); }");
-    let (cpu, on_gpu) = both(
-        &gpu,
-        &m,
-        &ParamValues::defaults(&m),
-        &BakeOptions::new(1, 5),
-    );
+    let step = "fn height(u: float, v: float) -> float { return step(v, 0.1); }";
+    let (cpu, on_gpu) = both_source(&gpu, step, &BakeOptions::new(1, 5));
     assert_eq!(cpu.heights, on_gpu.heights);
     let extreme = [
         (
