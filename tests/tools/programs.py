@@ -299,12 +299,16 @@ def nonfinite(u, v, P):
     if pick == 14:
         # max(x, NaN) = x, so clamp(x, NaN, hi) = min(x, hi); min(x, NaN) = x.
         return min_(max_(u, nan), 2.0) + 3.0 * min_(max_(v, -1.0), nan)
+    if pick == 15:
+        return u + INF  # C99 pow(-inf, 0.5) = +inf
+    if pick == 16:
+        return v - INF  # C99 pow(-0, -1) = -inf
     k = [INF, -INF, NAN, NAN, -INF, NAN, NAN, INF, INF, NAN][pick]
     # Every constant is constant: tangent 0 whatever its value.
     return (v if pick in (1, 5, 7, 9) else u) + k
 
 
-picks(nonfinite, [(k, [A]) for k in range(15)])
+picks(nonfinite, [(k, [A]) for k in range(17)])
 
 
 # ---------------------------------------------------------------- int_literals

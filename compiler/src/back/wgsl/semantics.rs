@@ -234,7 +234,9 @@ impl FnBuilder<'_> {
 
     /// C99 `pow` (Rust `powf`): `pow(x, 0) = pow(1, y) = 1`, a negative base
     /// with an integer exponent is signed, with a non-integer one NaN,
-    /// `pow(0, y > 0) = 0`, `pow(0, y < 0) = inf`, `pow(-1, ±inf) = 1`.
+    /// `pow(±0, y > 0) = ±0` and `pow(±0, y < 0) = ±inf` (the sign only for
+    /// an odd integer y), `pow(-inf, y)` likewise with ∞ and 0 swapped,
+    /// `pow(-1, ±inf) = 1`.
     pub fn pow(&mut self, x: Expr, y: Expr, width: usize) -> Expr {
         let zero = self.f32s(0.0, width);
         let one = self.f32s(1.0, width);
@@ -256,12 +258,25 @@ impl FnBuilder<'_> {
         let negative_base = self.select(integral, signed, nan);
         let x_negative = self.lt(x, zero);
         let general = self.select(x_negative, negative_base, magnitude);
-        // A zero base: 0 for y > 0, inf for y < 0 (y == 0 is handled below).
+        // A zero base: 0 for y > 0, inf for y < 0 (y == 0 is handled below),
+        // negated for -0 and an odd integer y (pow(-0, -1) = -inf).
         let infinity = self.f32s(f32::INFINITY, width);
         let y_positive = self.gt(y, zero);
-        let zero_base = self.select(y_positive, zero, infinity);
+        let x_sign = self.sign_bit(x, width);
+        let odd_negative_base = self.and(odd, x_sign, width);
+        let zero_magnitude = self.select(y_positive, zero, infinity);
+        let zero_negated = self.neg(zero_magnitude);
+        let zero_base = self.select(odd_negative_base, zero_negated, zero_magnitude);
         let x_zero = self.eq(x, zero);
         let zero_or_general = self.select(x_zero, zero_base, general);
+        // A -inf base: inf for y > 0, 0 for y < 0, negated for an odd
+        // integer y, whatever y's fraction (pow(-inf, 0.5) = inf, not NaN).
+        let inf_magnitude = self.select(y_positive, infinity, zero);
+        let inf_negated = self.neg(inf_magnitude);
+        let minus_infinity_base = self.select(odd, inf_negated, inf_magnitude);
+        let x_infinite = self.is_infinite(x, width);
+        let x_minus_infinity = self.and(x_infinite, x_sign, width);
+        let zero_or_general = self.select(x_minus_infinity, minus_infinity_base, zero_or_general);
         // Targets' pow need not propagate NaN (lavapipe's pow(NaN, 1) is 0).
         let x_nan = self.is_nan(x, width);
         let y_nan = self.is_nan(y, width);
