@@ -192,13 +192,14 @@ impl SourceMap {
     }
 }
 
-/// Renders diagnostics like rustc: `error: …`, `--> file:line:col`, the
-/// source line with the span underlined, then help and notes.
 /// The most diagnostics [`render`] writes out; the rest are counted in a
 /// closing line. Each rendering repeats its source line, so thousands of
 /// errors on one long line would otherwise print gigabytes.
 pub const MAX_RENDERED: usize = 100;
 
+/// Renders diagnostics like rustc: `error: …`, `--> file:line:col`, the
+/// source line with the span underlined, then help and notes (at most
+/// [`MAX_RENDERED`] of them).
 pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
     let mut files = SimpleFiles::new();
     let ids: Vec<usize> = sources

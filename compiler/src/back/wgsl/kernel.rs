@@ -293,22 +293,15 @@ pub(super) fn add_bake_kernel(
     // the vector is divided by its largest component before normalizing,
     // so gradients past 1e19 (whose squares overflow f32) or tiny ones
     // with a tiny scale keep their direction.
-    let exponent_mask = b.u32(0x7f80_0000);
-    let u_bits = b.bitcast(f_u, ScalarKind::Uint);
-    let v_bits = b.bitcast(f_v, ScalarKind::Uint);
-    let u_exponent = b.binary(naga::BinaryOperator::And, u_bits, exponent_mask);
-    let v_exponent = b.binary(naga::BinaryOperator::And, v_bits, exponent_mask);
-    let u_nonfinite = b.eq(u_exponent, exponent_mask);
-    let v_nonfinite = b.eq(v_exponent, exponent_mask);
-    let nonfinite = b.or(u_nonfinite, v_nonfinite, 1);
+    let u_non_finite = b.is_non_finite(f_u, 1);
+    let v_non_finite = b.is_non_finite(f_v, 1);
+    let nonfinite = b.or(u_non_finite, v_non_finite, 1);
     let abs_u = b.math1(naga::MathFunction::Abs, f_u);
     let abs_v = b.math1(naga::MathFunction::Abs, f_v);
-    // Compare and select, not WGSL's `max` (the module calls none of the
-    // builtins whose NaN rules differ from the language's).
-    let v_larger = b.gt(abs_v, abs_u);
-    let largest_uv = b.select(v_larger, abs_v, abs_u);
-    let scale_larger = b.gt(scale, largest_uv);
-    let largest = b.select(scale_larger, scale, largest_uv);
+    // The language's max (compare and select), not WGSL's: the module calls
+    // none of the builtins whose NaN rules differ from the language's.
+    let largest_uv = b.max(abs_u, abs_v);
+    let largest = b.max(largest_uv, scale);
     let minus_f_u = b.neg(f_u);
     let minus_f_v = b.neg(f_v);
     let raw_normal = b.compose(types.vec3, vec![minus_f_u, minus_f_v, scale]);

@@ -66,6 +66,14 @@ impl FnBuilder<'_> {
         self.eq(magnitude, infinity)
     }
 
+    /// `x` is NaN or ±infinity, from its bits: exponent all ones.
+    pub fn is_non_finite(&mut self, x: Expr, width: usize) -> Expr {
+        let bits = self.bits(x);
+        let exponent_mask = self.u32s(0x7f80_0000, width);
+        let exponent = self.binary(BinaryOperator::And, bits, exponent_mask);
+        self.eq(exponent, exponent_mask)
+    }
+
     /// The sign bit of `x` is set (true for `-0.0`).
     pub fn sign_bit(&mut self, x: Expr, width: usize) -> Expr {
         let bits = self.bits(x);
