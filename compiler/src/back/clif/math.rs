@@ -470,15 +470,6 @@ impl Emit<'_> {
         }
     }
 
-    /// `tan = sin / cos` of one shared reduction, exact to 2³² like theirs
-    /// (Cephes' `tanf` with its own f32 reduction was 2 ulp near 0 but 65
-    /// ulp at 1.04e6). A program that also takes `sin` or `cos` of the
-    /// same operand shares the kernel.
-    pub(super) fn tan(&mut self, x: Value) -> Value {
-        let (s, c) = self.sin_cos_pair(x, false);
-        self.div(s, c)
-    }
-
     /// The shared asin kernel: for |x| ≤ 0.5 `asin(x)`; above, the half-angle
     /// form on `s = sqrt((1-|x|)/2)`. Returns `(y, big)` where `y = asin(xx)`
     /// of the chosen argument and `big` marks the half-angle lanes.

@@ -212,6 +212,21 @@ fn invalid_ir_is_an_error() {
     assert!(lower(&function, &[], Features::BASELINE).is_err());
 }
 
+/// Instructions of the kernel for `function`, fast math with FMA.
+fn fast_kernel_instructions(function: &Function) -> usize {
+    let features = Features {
+        fma: true,
+        fast_math: true,
+        ..Features::BASELINE
+    };
+    let f = lower(function, &[], features).unwrap();
+    verify(&f);
+    f.layout
+        .blocks()
+        .map(|b| f.layout.block_insts(b).count())
+        .sum()
+}
+
 /// Instructions of the kernel for `height = sin(a) + cos(a)`, `a =
 /// angle(u)`, fast math with FMA.
 fn sine_instructions(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> usize {
@@ -221,18 +236,7 @@ fn sine_instructions(angle: impl FnOnce(&mut FnBuilder, ExprId) -> ExprId) -> us
     let s = b.call(Builtin::Sin, &[a]);
     let c = b.call(Builtin::Cos, &[a]);
     let sum = b.add(s, c);
-    let function = b.finish(sum);
-    let features = Features {
-        fma: true,
-        fast_math: true,
-        ..Features::BASELINE
-    };
-    let f = lower(&function, &[], features).unwrap();
-    verify(&f);
-    f.layout
-        .blocks()
-        .map(|b| f.layout.block_insts(b).count())
-        .sum()
+    fast_kernel_instructions(&b.finish(sum))
 }
 
 #[test]
@@ -262,4 +266,24 @@ fn a_bounded_trig_argument_needs_no_wide_reduction() {
         at_limit >= unbounded,
         "{at_limit} vs {unbounded} instructions"
     );
+}
+
+/// Instructions of the fast-math kernel returning the sum of `builtins` of u.
+fn trig_instructions(builtins: &[Builtin]) -> usize {
+    let mut b = FnBuilder::entry("height", Type::Float);
+    let u = b.u();
+    let mut sum = b.float(0.0);
+    for &f in builtins {
+        let y = b.call(f, &[u]);
+        sum = b.add(sum, y);
+    }
+    fast_kernel_instructions(&b.finish(sum))
+}
+
+#[test]
+fn tan_shares_the_sin_cos_kernel_of_its_operand() {
+    let tan = trig_instructions(&[Builtin::Tan]);
+    let all = trig_instructions(&[Builtin::Sin, Builtin::Tan, Builtin::Cos]);
+    // Two more additions, no second reduction or polynomial (~60).
+    assert!(all <= tan + 4, "{all} vs {tan} instructions");
 }

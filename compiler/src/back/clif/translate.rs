@@ -633,8 +633,32 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
 
     /// `sin` or `cos` (`which`) of `arg` through the shared kernel; the other
     /// one is recorded for value numbering, so the matching `cos` or `sin`
-    /// in the same scope costs nothing.
+    /// (or `tan`) in the same scope costs nothing.
     fn sin_cos(&mut self, which: Builtin, arg: ExprId, ty: Type) -> Result<Comps, ClifError> {
+        let (sines, cosines) = self.sin_and_cos(arg, ty)?;
+        Ok(if which == Builtin::Sin {
+            sines
+        } else {
+            cosines
+        })
+    }
+
+    /// `(sin arg, cos arg)`: from the value numbering when both are there,
+    /// else from one shared kernel per component, then recorded.
+    fn sin_and_cos(&mut self, arg: ExprId, ty: Type) -> Result<(Comps, Comps), ClifError> {
+        let keys = [Builtin::Sin, Builtin::Cos]
+            .map(|f| self.cse_key(&ExprKind::Builtin(f, vec![arg]), ty));
+        let known = |key: &Option<CseKey>| {
+            let key = key.as_ref()?;
+            self.cse
+                .iter()
+                .rev()
+                .find_map(|scope| scope.get(key))
+                .cloned()
+        };
+        if let (Some(sines), Some(cosines)) = (known(&keys[0]), known(&keys[1])) {
+            return Ok((sines, cosines));
+        }
         let x = self.value(arg)?;
         let bounded = self.trig_in_fast_range(arg);
         let (mut sines, mut cosines) = (Vec::with_capacity(x.len()), Vec::with_capacity(x.len()));
@@ -643,19 +667,26 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             sines.push(s);
             cosines.push(co);
         }
-        let (mine, other, other_fn) = if which == Builtin::Sin {
-            (sines, cosines, Builtin::Cos)
-        } else {
-            (cosines, sines, Builtin::Sin)
-        };
-        for (f, comps) in [(which, &mine), (other_fn, &other)] {
-            if let Some(key) = self.cse_key(&ExprKind::Builtin(f, vec![arg]), ty)
+        for (key, comps) in keys.into_iter().zip([&sines, &cosines]) {
+            if let Some(key) = key
                 && let Some(scope) = self.cse.last_mut()
             {
                 scope.insert(key, comps.clone());
             }
         }
-        Ok(mine)
+        Ok((sines, cosines))
+    }
+
+    /// `tan = sin / cos` of the shared kernel (exact reduction to 2³², like
+    /// theirs; Cephes' `tanf` with its own f32 reduction was 65 ulp off at
+    /// 1.04e6), so a `sin` or `cos` of the same operand costs nothing more.
+    fn tan(&mut self, arg: ExprId, ty: Type) -> Result<Comps, ClifError> {
+        let (sines, cosines) = self.sin_and_cos(arg, ty)?;
+        Ok(sines
+            .into_iter()
+            .zip(cosines)
+            .map(|(s, c)| self.e.div(s, c))
+            .collect())
     }
 
     /// Whether `arg` provably stays within the fast trigonometric
@@ -924,7 +955,10 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 let bounded = args.first().is_some_and(|a| self.trig_in_fast_range(*a));
                 map(self, &|e, x| e.cos(x[0], bounded))
             }
-            F::Tan => map(self, &|e, x| e.tan(x[0])),
+            F::Tan => match args {
+                [arg] => self.tan(*arg, ty)?,
+                _ => return err("tan takes one operand"),
+            },
             F::Asin => map(self, &|e, x| e.asin(x[0])),
             F::Acos => map(self, &|e, x| e.acos(x[0])),
             F::Atan => map(self, &|e, x| e.atan(x[0])),
@@ -1105,10 +1139,12 @@ fn length(e: &mut Emit<'_>, v: &[Value]) -> Value {
     e.b.ins().sqrt(d)
 }
 
-/// Operands that some `sin` and some `cos` of `function` share.
+/// Operands that some `sin` and some `cos` of `function` share, and those
+/// of every `tan` (which needs both).
 fn sin_cos_args(function: &ir::Function) -> HashSet<ExprId> {
     let mut sines = HashSet::new();
     let mut cosines = HashSet::new();
+    let mut tangents = HashSet::new();
     for expr in &function.exprs {
         if let ExprKind::Builtin(b, args) = &expr.kind
             && let [arg] = args.as_slice()
@@ -1120,9 +1156,14 @@ fn sin_cos_args(function: &ir::Function) -> HashSet<ExprId> {
                 Builtin::Cos => {
                     cosines.insert(*arg);
                 }
+                Builtin::Tan => {
+                    tangents.insert(*arg);
+                }
                 _ => {}
             }
         }
     }
-    sines.intersection(&cosines).copied().collect()
+    let mut shared: HashSet<ExprId> = sines.intersection(&cosines).copied().collect();
+    shared.extend(tangents);
+    shared
 }
