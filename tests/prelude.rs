@@ -782,6 +782,71 @@ fn fractals_are_their_documented_octave_sums() {
     }
 }
 
+/// Octave k's point grows like lacunarity^k and would leave the f32 range
+/// near k = 126 (at once for a point near the f32 limit), its tangents
+/// sooner; the fractal sums count octaves past 2^64 as 0, so every octave
+/// count up to the loop's 1024 gives a finite value in the documented range
+/// and a finite gradient, in the interpreter and in both JIT flavours
+/// alike. They were NaN from 126 octaves on.
+#[test]
+fn fractals_stay_finite_and_in_range_at_any_octave_count() {
+    use wrinkle_runtime::jit::{JitOptions, JitShader};
+    let points: [(f32, f32); 5] = [
+        (0.3, 0.7),
+        (-5.5, 12.25),
+        (1e30, 2.0),
+        (-3e35, 1e20),
+        (3e38, -3e38),
+    ];
+    for dim in [Dim::Two, Dim::Three] {
+        let ty = if dim == Dim::Two { "vec2" } else { "vec3" };
+        let calls = [
+            ("fbm(p, N)".to_string(), -1.0, 1.0),
+            ("fbm(p, N, 2.0, 0.9)".to_string(), -1.0, 1.0),
+            ("fbm(p, N, 1.5, 0.7)".to_string(), -1.0, 1.0),
+            ("ridged(p, N)".to_string(), 0.0, 1.0),
+            ("turbulence(p, N)".to_string(), 0.0, 1.0),
+            (format!("fbm(p, N, {ty}(4.0))"), -1.0, 1.0),
+        ];
+        for (call, lo, hi) in calls {
+            let src = format!(
+                "param N: int = 8;\nfn height(u: float, v: float) -> float {{\n    \
+                 let p = {};\n    return {call};\n}}\n",
+                dim.point()
+            );
+            let c = build(&src);
+            let jits = [
+                JitShader::compile(&c.module).unwrap(),
+                JitShader::compile_with(&c.module, JitOptions::FAST).unwrap(),
+            ];
+            for n in [125, 126, 127, 200, 1024, 5000] {
+                let mut e = Eval::new(&c, &[format!("N={n}")]);
+                for (u, v) in points {
+                    let got = e.grad(u, v);
+                    let at = format!("{call} ({dim:?}), N = {n}, at ({u}, {v})");
+                    assert!(
+                        got.iter().all(|x| x.is_finite()) && (lo..=hi).contains(&got[0]),
+                        "{at}: {got:?}"
+                    );
+                    for jit in &jits {
+                        let (mut f, mut du, mut dv) = ([0.0], [0.0], [0.0]);
+                        jit.eval_grad(&e.params, &[u], &[v], &mut f, &mut du, &mut dv)
+                            .unwrap();
+                        for (x, want) in [f[0], du[0], dv[0]].into_iter().zip(got) {
+                            let tolerance = 1e-5 * want.abs().max(1.0);
+                            assert!(
+                                (x - want).abs() <= tolerance,
+                                "{at}: the JIT gives {:?}, the interpreter {got:?}",
+                                [f[0], du[0], dv[0]]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// ridged and turbulence are C0 (creases where an octave crosses 0): AD
 /// matches FD at every grid point whose stencil crosses no octave's zero
 /// (every octave keeps its sign at all eight stencil points), and is finite

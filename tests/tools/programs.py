@@ -1240,7 +1240,9 @@ def fbm2(p, octaves, lacunarity=2.0, gain=0.5, noise=None):
     total = lift(0.0)
     norm = lift(0.0)
     for k in loop_range(0, octaves):
-        total = total + amp * noise(q)
+        # _wr_octave_perlin: an octave whose point is past 2^64 counts as 0.
+        reach = abs(q[0].v) <= 2.0**64 and abs(q[1].v) <= 2.0**64
+        total = total + amp * (noise(q) if reach else lift(0.0))
         norm = norm + abs_(amp)
         q = _wr_octave2(q, lift(lacunarity))
         amp = amp * gain
