@@ -9,6 +9,7 @@ use super::tast::*;
 use super::{ConstEntry, Globals};
 use crate::diag::{Diagnostic, suggest};
 use crate::front::ast::{self, AssignOp, BinOp, Block, ExprKind, Stmt, UnOp};
+use crate::interp::{self, Value};
 use crate::ir::{BinaryOp, ConstValue, Literal, Span, Type, UnaryOp};
 use crate::numeric;
 
@@ -127,6 +128,24 @@ fn fold_int(op: BinOp, a: i32, b: i32) -> Option<i32> {
         BinOp::Mul => Some(a.wrapping_mul(b)),
         BinOp::Div => Some(numeric::int_div(a, b)),
         BinOp::Mod => Some(numeric::int_mod(a, b)),
+        _ => None,
+    }
+}
+
+/// An int builtin (or `mod`) of int constants, evaluated as at run time.
+fn fold_int_call(callee: Callee, args: &[i32]) -> Option<i32> {
+    match callee {
+        Callee::Op(BinaryOp::Mod) => match args {
+            [a, b] => Some(numeric::int_mod(*a, *b)),
+            _ => None,
+        },
+        Callee::Builtin(b) => {
+            let values: Vec<Value> = args.iter().map(|&i| Value::Int(i)).collect();
+            match interp::eval_builtin(b, &values, Type::Int) {
+                Ok(Value::Int(i)) => Some(i),
+                _ => None,
+            }
+        }
         _ => None,
     }
 }
@@ -335,11 +354,22 @@ impl<'g> Checker<'g> {
             return match entry {
                 ConstEntry::Value(v) => {
                     let ty = v.ty();
-                    Checked::plain(TExpr {
-                        kind: TKind::Const(v.clone()),
-                        ty,
-                        span,
-                    })
+                    // An int const is a constant expression of int literals
+                    // (consts fold from literals and other consts), so the
+                    // int-literal rule applies to it.
+                    let int_const = match v {
+                        ConstValue::Int(i) => Some(*i),
+                        _ => None,
+                    };
+                    Checked {
+                        e: TExpr {
+                            kind: TKind::Const(v.clone()),
+                            ty,
+                            span,
+                        },
+                        int_const,
+                        float_form: None,
+                    }
                 }
                 ConstEntry::Failed => Checked::error(span),
             };
@@ -774,6 +804,14 @@ impl<'g> Checker<'g> {
         let Some(sig) = sigs.get(index).cloned() else {
             return Checked::error(span);
         };
+        // An int builtin of int-literal constants is one too (`abs(-3)`,
+        // `min(2, K)`): folded with the run-time semantics.
+        let folded = if sig.ret == Type::Int && sig.params.iter().all(|&p| p == Type::Int) {
+            let ints: Option<Vec<i32>> = checked.iter().map(|c| c.int_const).collect();
+            ints.and_then(|ints| fold_int_call(sig.callee, &ints))
+        } else {
+            None
+        };
         let mut args_out = Vec::with_capacity(checked.len());
         for (c, &p) in checked.into_iter().zip(&sig.params) {
             match self.convert(c, p, sig.splat) {
@@ -806,11 +844,15 @@ impl<'g> Checker<'g> {
                 TKind::Call(id, args_out)
             }
         };
-        Checked::plain(TExpr {
-            kind,
-            ty: sig.ret,
-            span,
-        })
+        Checked {
+            e: TExpr {
+                kind,
+                ty: sig.ret,
+                span,
+            },
+            int_const: folded,
+            float_form: None,
+        }
     }
 
     fn construct_vector(&mut self, callee: &ast::Ident, args: Vec<Checked>, span: Span) -> Checked {
