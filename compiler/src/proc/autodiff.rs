@@ -852,9 +852,20 @@ impl<'a> Differentiator<'a> {
                         self.t_scale(s, t(0))
                     }
                     Builtin::Tanh => {
+                        // sech² x = 4w / (1 + w)² with w = e^(-2|x|): no
+                        // cancellation, where 1 - tanh² loses every digit
+                        // once tanh rounds to ±1 (|x| > 9 gave 0, and 6%
+                        // off at x = 8).
+                        let magnitude = self.builtin(Builtin::Abs, vec![arg(0)?], ty);
+                        let minus_two = self.constant(-2.0, ty);
+                        let exponent = self.binary(B::Mul, minus_two, magnitude, ty);
+                        let w = self.builtin(Builtin::Exp, vec![exponent], ty);
                         let one = self.constant(1.0, ty);
-                        let square = self.binary(B::Mul, result, result, ty);
-                        let factor = self.binary(B::Sub, one, square, ty);
+                        let four = self.constant(4.0, ty);
+                        let sum = self.binary(B::Add, one, w, ty);
+                        let square = self.binary(B::Mul, sum, sum, ty);
+                        let numerator = self.binary(B::Mul, four, w, ty);
+                        let factor = self.binary(B::Div, numerator, square, ty);
                         self.t_scale(factor, t(0))
                     }
                     Builtin::Radians | Builtin::Degrees => {
