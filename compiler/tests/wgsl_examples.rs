@@ -67,10 +67,27 @@ fn every_program_compiles_to_every_target() {
             },
         ] {
             let text = check_all_targets(&module, &opts);
-            assert!(
-                text.contains(&format!("fn {}height_grad(", opts.prefix)),
-                "{name}"
-            );
+            // SPEC §9's signatures, argument names included, each at the
+            // start of a line (not just in the header comment).
+            let p = &opts.prefix;
+            let mut signatures = vec![
+                format!("\nfn {p}height(uv: vec2<f32>) -> f32 {{"),
+                format!("\nfn {p}height_grad(uv: vec2<f32>) -> vec3<f32> {{"),
+                format!(
+                    "\nfn {p}bump_normal(n: vec3<f32>, dpdu: vec3<f32>, dpdv: vec3<f32>, \
+                     uv: vec2<f32>) -> vec3<f32> {{"
+                ),
+            ];
+            if module.albedo.is_some() {
+                signatures.push(format!("\nfn {p}albedo(uv: vec2<f32>) -> vec3<f32> {{"));
+            }
+            for signature in signatures {
+                assert!(
+                    text.contains(&signature),
+                    "{name}: no `{}`",
+                    signature.trim()
+                );
+            }
             assert!(text.contains(&name), "{name}: the header names the source");
         }
     }

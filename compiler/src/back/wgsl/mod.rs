@@ -20,7 +20,9 @@
 //!
 //! naga's writers rename an identifier that ends in a digit or is a target
 //! keyword (`freq2` → `freq2_`), and make names unique across the module
-//! (a second function's `uv` argument is written `uv_1`).
+//! (a second function's `uv` argument is written `uv_1`). In WGSL the
+//! exported functions get their arguments' plain names back (`rename.rs`),
+//! so the signatures read exactly as above; the other targets keep naga's.
 //!
 //! # Targets
 //! GLSL and SPIR-V always get the bake kernel: naga's GLSL writer writes one
@@ -59,6 +61,7 @@ mod helpers;
 mod kernel;
 mod layout;
 mod lower;
+mod rename;
 mod semantics;
 mod trig;
 
@@ -641,12 +644,37 @@ pub fn write(module: &ir::Module, target: Target, opts: &Options) -> Result<Vec<
     let failed = write_error(target);
     let names = ExportNames::new(&opts.prefix);
     let text = match target {
-        Target::Wgsl => naga::back::wgsl::write_string(
-            &naga_module,
-            &info,
-            naga::back::wgsl::WriterFlags::empty(),
-        )
-        .map_err(|e| failed(&e))?,
+        Target::Wgsl => {
+            let text = naga::back::wgsl::write_string(
+                &naga_module,
+                &info,
+                naga::back::wgsl::WriterFlags::empty(),
+            )
+            .map_err(|e| failed(&e))?;
+            let surface = ["uv"];
+            let normal = ["n", "dpdu", "dpdv", "uv"];
+            rename::canonical_argument_names(
+                &text,
+                &[
+                    rename::Export {
+                        name: &names.height,
+                        arguments: &surface,
+                    },
+                    rename::Export {
+                        name: &names.height_grad,
+                        arguments: &surface,
+                    },
+                    rename::Export {
+                        name: &names.bump_normal,
+                        arguments: &normal,
+                    },
+                    rename::Export {
+                        name: &names.albedo,
+                        arguments: &surface,
+                    },
+                ],
+            )
+        }
         Target::Glsl => {
             use naga::back::glsl;
             let mut binding_map = glsl::BindingMap::default();
