@@ -6,7 +6,7 @@ mod jit_support;
 
 use jit_support::{FnBuilder, module, param};
 use wrinkle_compiler::ir::{Builtin, ConstValue, ExprId, Module, ParamValues, Type};
-use wrinkle_runtime::jit::{Entry, JitError, JitOptions, JitShader};
+use wrinkle_runtime::jit::{Entry, JitError, JitOptions, JitShader, pixel_u, pixel_v};
 
 /// height = sin(u * k) + v; height_grad = (height, k*cos(u*k), 1); albedo = (u, v, k).
 fn sample_module() -> Module {
@@ -276,6 +276,73 @@ fn very_large_kernels_compile_single_pass_and_agree() {
             want.map(f32::to_bits),
             "{i}: {got:?} vs {want:?}"
         );
+    }
+}
+
+/// A kernel whose frame is larger than a thread's stack (1,500 sin·cos
+/// terms spill over 256 KiB of vectors; 5,000 took 3 MB and crashed the
+/// renderer's rayon workers, whose stacks are 2 MiB) runs on a thread of its
+/// own sized for it: called from a thread with a 192 KiB stack, and over a
+/// grid on a rayon pool of such threads, it gives the interpreter's values.
+#[test]
+fn kernels_with_frames_larger_than_the_callers_stack_run() {
+    let body: Vec<String> = (1..=1500)
+        .map(|k| format!("sin(u * {k}.5 + v) * cos(v * {k}.25)"))
+        .collect();
+    let source = format!(
+        "fn height(u: float, v: float) -> float {{ return {}; }}",
+        body.join(" + ")
+    );
+    let shader = wrinkle_compiler::compile(&source, "frames.bump")
+        .unwrap_or_else(|e| panic!("{}", e.render()));
+    let jit =
+        JitShader::compile_entries(&shader.module, JitOptions::FAST, &[Entry::HeightGrad]).unwrap();
+    let frame = jit.stack_frame_bytes(Entry::HeightGrad).unwrap();
+    const SMALL_STACK: usize = 192 * 1024;
+    assert!(frame > SMALL_STACK, "the frame is only {frame} bytes");
+    let params = shader.default_params();
+    let check = |u: f32, v: f32, got: [f32; 3]| {
+        let want = shader.eval_grad(&params, u, v).unwrap();
+        for (g, w) in got.iter().zip(want) {
+            // 1,500 terms of a few ulps each, derivatives up to ~1e6.
+            assert!(
+                (g - w).abs() <= 1e-3 * w.abs().max(100.0),
+                "({u}, {v}): {got:?} vs {want:?}"
+            );
+        }
+    };
+    let u = [0.1f32, -3.5, 0.731, 0.0, 0.25];
+    let v = [0.2f32, 7.25, 0.118, 0.0, 0.5];
+    let (mut f, mut fu, mut fv) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+    std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .stack_size(SMALL_STACK)
+            .spawn_scoped(scope, || {
+                jit.eval_grad(&params, &u, &v, &mut f, &mut fu, &mut fv)
+            })
+            .unwrap()
+            .join()
+            .unwrap()
+    })
+    .unwrap();
+    for i in 0..u.len() {
+        check(u[i], v[i], [f[i], fu[i], fv[i]]);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .stack_size(SMALL_STACK)
+        .build()
+        .unwrap();
+    let (w, h) = (8, 4);
+    let (mut f, mut fu, mut fv) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
+    pool.install(|| jit.eval_grad_grid(&params, w, h, &mut f, &mut fu, &mut fv))
+        .unwrap();
+    for j in 0..h {
+        for i in 0..w {
+            let (u, v) = (pixel_u(i as u32, w as u32), pixel_v(j as u32, h as u32));
+            let k = j * w + i;
+            check(u, v, [f[k], fu[k], fv[k]]);
+        }
     }
 }
 

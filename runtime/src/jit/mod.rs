@@ -204,6 +204,8 @@ struct CompiledKernel {
     elapsed: Duration,
     /// Over [`LARGE_KERNEL_INSTRUCTIONS`].
     large: bool,
+    /// Stack bytes of its frame.
+    frame_bytes: usize,
 }
 
 fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
@@ -250,6 +252,10 @@ fn compile_kernel(
     let Some(code) = ctx.compiled_code() else {
         return Err(codegen_error(function, &"no code after compiling"));
     };
+    let frame_bytes = code
+        .buffer
+        .frame_layout()
+        .map_or(0, |layout| layout.frame_to_fp_offset as usize);
     let relocs = code
         .buffer
         .relocs()
@@ -262,6 +268,7 @@ fn compile_kernel(
         relocs,
         elapsed: started.elapsed(),
         large,
+        frame_bytes,
     })
 }
 
@@ -364,7 +371,7 @@ impl JitShader {
         let frontend = isa.frontend_config();
         let signature = clif::kernel_signature(isa.default_call_conv());
         let mut jit = JITModule::new(JITBuilder::with_isa(isa, default_libcall_names()));
-        let mut entries: Vec<(FuncId, usize)> = Vec::new();
+        let mut entries: Vec<(FuncId, usize, usize)> = Vec::new();
         let mut kernels = [None; 3];
         let mut times = CompileTimes::default();
         let functions = [
@@ -418,7 +425,7 @@ impl JitShader {
                 .map_err(|e| codegen_error(function, &format!("{e:?}")))?;
             kernels[entry.index()] = Some(entries.len());
             times.large_kernels += usize::from(kernel.large);
-            entries.push((id, function.ret_ty.width()));
+            entries.push((id, function.ret_ty.width(), kernel.frame_bytes));
             match entry {
                 Entry::Height => times.height = kernel.elapsed,
                 Entry::HeightGrad => times.height_grad = kernel.elapsed,
@@ -450,6 +457,14 @@ impl JitShader {
     /// Whether the code uses fused multiply-add.
     pub fn uses_fma(&self) -> bool {
         self.features.fma
+    }
+
+    /// Stack bytes the compiled `entry` takes (its spill slots and saved
+    /// registers), `None` for an entry not compiled. Calls of a kernel whose
+    /// frame is over 256 KiB run on a thread of their own with a stack that
+    /// holds it, so a very long program cannot overrun its caller's stack.
+    pub fn stack_frame_bytes(&self, entry: Entry) -> Option<usize> {
+        self.code.frame_bytes(self.kernels[entry.index()]?)
     }
 
     pub fn has_entry(&self, entry: Entry) -> bool {

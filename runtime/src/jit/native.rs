@@ -24,7 +24,20 @@ struct Kernel {
     function: KernelFn,
     /// Number of output arrays it writes.
     outputs: usize,
+    /// Bytes of stack its frame takes (spill slots and saved registers).
+    frame_bytes: usize,
 }
+
+/// Kernels whose frame is at most this are called on the caller's thread.
+/// Threads get 2 MiB of stack by default (rayon's workers too) and the
+/// caller has used some; the examples' frames are a few KiB, but a very
+/// long program spills tens of thousands of vectors (a 5,000-term sum took
+/// over 2 MiB and crashed the renderer's workers, a 20,000-term one over
+/// 8 MiB, the main thread's).
+pub(crate) const IN_PLACE_FRAME_BYTES: usize = 256 * 1024;
+
+/// Stack beyond the frame given to a kernel's own thread.
+const STACK_MARGIN_BYTES: usize = 1024 * 1024;
 
 /// A violated kernel precondition (a bug in the safe wrapper, reported
 /// instead of undefined behaviour).
@@ -50,12 +63,16 @@ pub(crate) struct NativeCode {
 
 impl NativeCode {
     /// Takes ownership of `module`, whose functions `entries` (id, output
-    /// count) must be defined with the kernel signature and already
-    /// finalized (`finalize_definitions`).
-    pub(crate) fn new(module: JITModule, entries: &[(FuncId, usize)], param_words: usize) -> Self {
+    /// count, frame bytes) must be defined with the kernel signature and
+    /// already finalized (`finalize_definitions`).
+    pub(crate) fn new(
+        module: JITModule,
+        entries: &[(FuncId, usize, usize)],
+        param_words: usize,
+    ) -> Self {
         let kernels = entries
             .iter()
-            .map(|&(id, outputs)| {
+            .map(|&(id, outputs, frame_bytes)| {
                 let ptr = module.get_finalized_function(id);
                 // SAFETY: `ptr` is the entry of a finalized function compiled
                 // from `kernel_signature` (five pointer-sized integer params,
@@ -63,7 +80,11 @@ impl NativeCode {
                 // exactly `KernelFn`'s ABI. The code stays mapped until
                 // `module` is freed in `Drop`, and `NativeCode` owns both.
                 let function = unsafe { std::mem::transmute::<*const u8, KernelFn>(ptr) };
-                Kernel { function, outputs }
+                Kernel {
+                    function,
+                    outputs,
+                    frame_bytes,
+                }
             })
             .collect();
         NativeCode {
@@ -73,7 +94,14 @@ impl NativeCode {
         }
     }
 
-    /// Runs kernel `index` on the first `n` points (`n` a multiple of 4).
+    /// Stack bytes of kernel `index`'s frame.
+    pub(crate) fn frame_bytes(&self, index: usize) -> Option<usize> {
+        self.kernels.get(index).map(|k| k.frame_bytes)
+    }
+
+    /// Runs kernel `index` on the first `n` points (`n` a multiple of 4);
+    /// on a thread of its own when its frame is over
+    /// [`IN_PLACE_FRAME_BYTES`].
     pub(crate) fn call(
         &self,
         index: usize,
@@ -114,24 +142,65 @@ impl NativeCode {
         if n == 0 {
             return Ok(());
         }
-        let out_ptrs: Vec<*mut f32> = outs.iter_mut().map(|o| o.as_mut_ptr()).collect();
-        // SAFETY: the kernel reads `u[..n]`, `v[..n]` and `params[..param_words]`
-        // and writes `outs[c][..n]` for each of its `outputs` arrays, 16 bytes
-        // at a time with unaligned accesses, and nothing else; every length
-        // was checked above and `n` is a multiple of 4. The output slices are
-        // `&mut`, so they alias neither each other nor the inputs. The code
-        // is alive because `self` owns the module. Kernels have no side
-        // effects beyond those writes and always return (loops are bounded).
-        unsafe {
-            (kernel.function)(
-                n_i64,
-                u.as_ptr(),
-                v.as_ptr(),
-                params.as_ptr(),
-                out_ptrs.as_ptr(),
-            );
+        if kernel.frame_bytes > IN_PLACE_FRAME_BYTES {
+            // A frame this large could overrun the caller's stack: run the
+            // kernel on a thread whose stack holds it.
+            let stack = kernel.frame_bytes.saturating_add(STACK_MARGIN_BYTES);
+            return std::thread::scope(|scope| {
+                let worker = std::thread::Builder::new()
+                    .name("wrinkle-kernel".into())
+                    .stack_size(stack)
+                    // SAFETY: checked above; `self` owns the code for the
+                    // whole scope, and this thread's stack holds the frame.
+                    .spawn_scoped(scope, || unsafe { run(kernel, n_i64, u, v, params, outs) })
+                    .map_err(|e| {
+                        CallError(format!(
+                            "cannot start a thread with the {stack}-byte stack this kernel needs: {e}"
+                        ))
+                    })?;
+                worker
+                    .join()
+                    .map_err(|_| CallError("the kernel's thread panicked".into()))
+            });
         }
+        // SAFETY: checked above; `self` owns the code, and the frame is
+        // small enough for any thread the caller runs on.
+        unsafe { run(kernel, n_i64, u, v, params, outs) };
         Ok(())
+    }
+}
+
+/// Calls `kernel` on `n` points.
+///
+/// # Safety
+/// Every precondition [`NativeCode::call`] checks must hold (lengths, `n` a
+/// multiple of 4, output count), the code of `kernel` must still be mapped,
+/// and this thread's stack must have room for the kernel's frame.
+unsafe fn run(
+    kernel: &Kernel,
+    n: i64,
+    u: &[f32],
+    v: &[f32],
+    params: &[u32],
+    outs: &mut [&mut [f32]],
+) {
+    let out_ptrs: Vec<*mut f32> = outs.iter_mut().map(|o| o.as_mut_ptr()).collect();
+    // SAFETY: the kernel reads `u[..n]`, `v[..n]` and `params[..param_words]`
+    // and writes `outs[c][..n]` for each of its `outputs` arrays, 16 bytes at
+    // a time with unaligned accesses, and nothing else; the caller checked
+    // every length and that `n` is a multiple of 4. The output slices are
+    // `&mut`, so they alias neither each other nor the inputs. Kernels have
+    // no side effects beyond those writes and always return (loops are
+    // bounded). The code is mapped and the stack holds the frame, as the
+    // caller promises.
+    unsafe {
+        (kernel.function)(
+            n,
+            u.as_ptr(),
+            v.as_ptr(),
+            params.as_ptr(),
+            out_ptrs.as_ptr(),
+        );
     }
 }
 
