@@ -156,10 +156,7 @@ pub fn run() -> i32 {
         Ok(()) => 0,
         Err(Failure(msg)) => {
             if !msg.is_empty() {
-                eprint!("{msg}");
-                if !msg.ends_with('\n') {
-                    eprintln!();
-                }
+                write_stderr(&msg);
             }
             1
         }
@@ -171,24 +168,43 @@ pub fn run() -> i32 {
 /// subcommand reads its FILE through this.
 pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
     if file == "-" {
-        let mut buf = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut buf)
+        let bytes = read_bounded(std::io::stdin().lock(), "<stdin>")
             .map_err(|e| format!("error: cannot read standard input: {e}"))?;
-        return Ok((buf, "<stdin>".to_string()));
+        return Ok((bytes?, "<stdin>".to_string()));
     }
     let path = Path::new(file);
     // Refuse huge files before reading them whole.
     if let Ok(meta) = std::fs::metadata(path)
-        && meta.len() > (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4
+        && meta.len() > READ_LIMIT
     {
         return Err(format!(
             "error: {file}: source file too large: {} bytes (the limit is 1 MiB)",
             meta.len()
         ));
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("error: cannot read {file}: {e}"))?;
-    Ok((bytes, file.to_string()))
+    let opened =
+        std::fs::File::open(path).map_err(|e| format!("error: cannot read {file}: {e}"))?;
+    let bytes =
+        read_bounded(opened, file).map_err(|e| format!("error: cannot read {file}: {e}"))?;
+    Ok((bytes?, file.to_string()))
+}
+
+/// Bytes read before a source is refused unread: past the compiler's 1 MiB
+/// (which it reports with the exact size), with room for what a caller
+/// might strip, but bounded, for a pipe or a device (`/dev/zero`, `yes |`)
+/// that never ends.
+const READ_LIMIT: u64 = (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4;
+
+/// At most [`READ_LIMIT`] bytes of `reader`; more is the outer error.
+fn read_bounded(reader: impl Read, name: &str) -> std::io::Result<Result<Vec<u8>, String>> {
+    let mut bytes = Vec::new();
+    reader.take(READ_LIMIT + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > READ_LIMIT {
+        return Ok(Err(format!(
+            "error: {name}: source file too large: more than {READ_LIMIT} bytes (the limit is 1 MiB)"
+        )));
+    }
+    Ok(Ok(bytes))
 }
 
 fn compile_file(file: &str) -> Result<Compiled, Failure> {
@@ -217,10 +233,8 @@ fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> 
     match wrinkle_compiler::compile_bytes(&bytes, &name) {
         Ok(compiled) => {
             if emit == Some(Emit::Ir) {
-                print!(
-                    "{}",
-                    wrinkle_compiler::ir::print::print_module(&compiled.module)
-                );
+                let text = wrinkle_compiler::ir::print::print_module(&compiled.module);
+                write_stdout(text.as_bytes())?;
             }
             Ok(())
         }
@@ -255,7 +269,7 @@ fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> 
                     json_escape(&d.message)
                 ));
             }
-            print!("{lines}");
+            write_stdout(lines.as_bytes())?;
             Err(Failure(String::new()))
         }
         Err(e) => Err(Failure(e.render())),
@@ -398,6 +412,18 @@ fn eval(
         }
     }
     write_stdout(out.as_bytes())
+}
+
+/// Writes `text` to standard error, ending the line; a stderr that cannot
+/// be written (closed, full) loses the message but never panics, unlike
+/// `eprintln!`: the exit status still says what happened.
+pub(crate) fn write_stderr(text: &str) {
+    let mut stderr = std::io::stderr().lock();
+    let _ = stderr.write_all(text.as_bytes());
+    if !text.ends_with('\n') {
+        let _ = stderr.write_all(b"\n");
+    }
+    let _ = stderr.flush();
 }
 
 fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {

@@ -224,7 +224,7 @@ impl Progress {
 
 fn info(args: &BakeArgs, progress: &Progress, line: &str) {
     if !args.quiet {
-        progress.bar.suspend(|| eprintln!("{line}"));
+        progress.bar.suspend(|| crate::cli::write_stderr(line));
     }
 }
 

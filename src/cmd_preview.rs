@@ -1,6 +1,7 @@
 //! `wrinkle preview` and `wrinkle watch`: argument parsing, progress bars
 //! and output handling around `wrinkle_runtime::render::preview`.
 
+use crate::cli::write_stderr;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -314,7 +315,7 @@ pub fn run(args: &PreviewArgs) -> Result<(), String> {
         preview::write_atomically(&output, &png).map_err(|e| e.to_string())?;
     }
     if args.timings {
-        eprintln!(
+        write_stderr(&format!(
             "timings: {}, PNG {:.1} ms, total {:.1} ms ({}×{}, {} spp, {} threads)",
             result.timings,
             encode.as_secs_f64() * 1e3,
@@ -323,7 +324,7 @@ pub fn run(args: &PreviewArgs) -> Result<(), String> {
             result.image.height,
             opts.spp,
             rayon::current_num_threads()
-        );
+        ));
     }
     Ok(())
 }
@@ -354,25 +355,25 @@ pub fn watch(args: &WatchArgs) -> Result<(), String> {
         WatchEvent::Rendered { output, timings: t } => {
             if !quiet {
                 if timings {
-                    eprintln!("wrote {} ({t})", output.display());
+                    write_stderr(&format!("wrote {} ({t})", output.display()));
                 } else {
-                    eprintln!("wrote {}", output.display());
+                    write_stderr(&format!("wrote {}", output.display()));
                 }
             }
         }
         // Diagnostics always print: they are the point of watching.
         WatchEvent::Failed(message) => {
-            eprint!("{message}");
-            if !message.ends_with('\n') {
-                eprintln!();
-            }
+            write_stderr(&message);
             if !quiet {
-                eprintln!("(keeping the last good image)");
+                write_stderr("(keeping the last good image)");
             }
         }
         WatchEvent::Waiting => {
             if !quiet && !announced {
-                eprintln!("watching {} (Ctrl-C to stop)", config.input.display());
+                write_stderr(&format!(
+                    "watching {} (Ctrl-C to stop)",
+                    config.input.display()
+                ));
                 announced = true;
             }
         }

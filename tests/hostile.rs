@@ -308,3 +308,93 @@ fn thousands_of_errors_on_one_line_render_a_bounded_report() {
         &text[text.len().saturating_sub(300)..]
     );
 }
+
+/// Runs `wrinkle args…` with `feed` writing its standard input until the
+/// pipe closes, and gives up on it after `limit`.
+#[cfg(unix)]
+fn run_with_endless_input(args: &[&str], limit: Duration) -> std::process::Output {
+    use std::io::{Read, Write};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wrinkle"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut input = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || {
+        let line = b"y\n".repeat(4096);
+        // Ends when the binary exits and the pipe breaks.
+        while input.write_all(&line).is_ok() {}
+    });
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            panic!("`wrinkle {}` still reading after {limit:?}", args.join(" "));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = Vec::new();
+    child.stderr.take().unwrap().read_to_end(&mut err).unwrap();
+    feeder.join().unwrap();
+    std::process::Output {
+        status,
+        stdout: Vec::new(),
+        stderr: err,
+    }
+}
+
+/// A source that never ends (`yes | wrinkle check -`, a device such as
+/// `/dev/zero`) is refused after a bounded read (4 MiB), where it used to
+/// be read into memory until the process was killed.
+#[cfg(unix)]
+#[test]
+fn an_endless_source_is_refused_after_a_bounded_read() {
+    let piped = run_with_endless_input(&["check", "-"], Duration::from_secs(20));
+    let device = run_with_endless_input(&["check", "/dev/zero"], Duration::from_secs(20));
+    for (what, o) in [("stdin", piped), ("/dev/zero", device)] {
+        assert_eq!(o.status.code(), Some(1), "{what}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("source file too large"),
+            "{what}: {}",
+            stderr(&o)
+        );
+    }
+}
+
+/// Output that cannot be written (a full device, a closed pipe) is an
+/// error with exit status 1, never a panic (101): standard output for
+/// `check --emit ir`, `check --format json` and `eval`, standard error for
+/// the diagnostics themselves.
+#[cfg(unix)]
+#[test]
+fn unwritable_standard_streams_exit_1_without_a_panic() {
+    use std::process::{Command, Stdio};
+    let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    let bad = "tests/shaders/err/misspelled_builtin.bump";
+    assert!(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(bad).exists());
+    let cases: [(&[&str], bool); 5] = [
+        (&["check", "examples/rock.bump", "--emit", "ir"], true),
+        (&["check", bad, "--format", "json"], true),
+        (&["eval", "examples/rock.bump", "--at", "0.5,0.5"], true),
+        (&["check", bad], false),
+        (&["compile", bad], false),
+    ];
+    for (args, to_stdout) in cases {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_wrinkle"));
+        command.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+        let o = if to_stdout {
+            command.stdout(full()).stderr(Stdio::piped()).output()
+        } else {
+            command.stdout(Stdio::null()).stderr(full()).output()
+        }
+        .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+    }
+}
