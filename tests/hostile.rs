@@ -377,7 +377,11 @@ fn unwritable_standard_streams_exit_1_without_a_panic() {
     use std::process::{Command, Stdio};
     let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
     let bad = "tests/shaders/err/misspelled_builtin.bump";
-    assert!(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(bad).exists());
+    assert!(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(bad)
+            .exists()
+    );
     let cases: [(&[&str], bool); 5] = [
         (&["check", "examples/rock.bump", "--emit", "ir"], true),
         (&["check", bad, "--format", "json"], true),

@@ -202,10 +202,16 @@ pub const MAX_RENDERED: usize = 100;
 /// [`MAX_RENDERED`] of them).
 pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
     let mut files = SimpleFiles::new();
+    let shown: Vec<Printable> = sources
+        .files
+        .iter()
+        .map(|f| Printable::new(&f.text))
+        .collect();
     let ids: Vec<usize> = sources
         .files
         .iter()
-        .map(|f| files.add(f.name.clone(), f.text.clone()))
+        .zip(&shown)
+        .map(|(f, p)| files.add(f.name.clone(), p.text.clone()))
         .collect();
     let config = term::Config {
         chars: term::Chars::ascii(),
@@ -222,7 +228,9 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
         for label in &d.labels {
             if let Some((index, range)) = sources.locate(label.span)
                 && let Some(&id) = ids.get(index)
+                && let Some(printable) = shown.get(index)
             {
+                let range = printable.offset(range.start)..printable.offset(range.end);
                 let style = if label.primary {
                     cs::LabelStyle::Primary
                 } else {
@@ -257,6 +265,51 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
     out
 }
 
+/// A source as the terminal is shown it: each control character other
+/// than tab and line breaks (NUL, ESC, DEL, C1) becomes a visible
+/// replacement one column wide, the Unicode control picture (`␀`, `␛`) or
+/// `�`, so the caret line underlines it and no escape sequence from a file
+/// reaches the terminal. Spans are byte offsets into the original text;
+/// [`Printable::offset`] moves them into this one.
+struct Printable {
+    text: String,
+    /// (offset in the original text, bytes added before it by then).
+    shifts: Vec<(usize, usize)>,
+}
+
+impl Printable {
+    fn new(original: &str) -> Self {
+        let mut text = String::with_capacity(original.len());
+        let mut shifts = Vec::new();
+        let mut added = 0;
+        for (at, c) in original.char_indices() {
+            let shown = match c {
+                '\t' | '\n' | '\r' => c,
+                '\u{0}'..='\u{1f}' => char::from_u32(0x2400 + c as u32).unwrap_or('\u{fffd}'),
+                '\u{7f}' => '\u{2421}',
+                '\u{80}'..='\u{9f}' => '\u{fffd}',
+                _ => c,
+            };
+            text.push(shown);
+            if shown != c {
+                added += shown.len_utf8() - c.len_utf8();
+                shifts.push((at + c.len_utf8(), added));
+            }
+        }
+        Printable { text, shifts }
+    }
+
+    /// Where byte `offset` of the original text is in [`Printable::text`].
+    fn offset(&self, offset: usize) -> usize {
+        let before = self.shifts.partition_point(|&(at, _)| at <= offset);
+        let added = before
+            .checked_sub(1)
+            .and_then(|i| self.shifts.get(i))
+            .map_or(0, |&(_, added)| added);
+        offset + added
+    }
+}
+
 /// Edit distance for "did you mean" hints.
 pub fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
@@ -285,4 +338,25 @@ pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         .filter(|(d, _)| *d <= limit && *d > 0)
         .min_by_key(|(d, c)| (*d, c.len()))
         .map(|(_, c)| c)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_shown_one_column_wide_and_spans_follow() {
+        let original = "a\u{0}b\u{1b}[c\u{7f}\u{85}d\té";
+        let shown = Printable::new(original);
+        assert_eq!(shown.text, "a\u{2400}b\u{241b}[c\u{2421}\u{fffd}d\té");
+        // Every character of the original maps to the same character.
+        for (at, c) in original.char_indices() {
+            let moved = shown.offset(at);
+            let here = shown.text[moved..].chars().next().unwrap();
+            let expected = Printable::new(&c.to_string()).text;
+            assert_eq!(here.to_string(), expected, "at byte {at}");
+        }
+        assert_eq!(shown.offset(original.len()), shown.text.len());
+    }
 }
