@@ -5,6 +5,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use wrinkle_compiler::ir::ParamValues;
 use wrinkle_compiler::{Compiled, interp, params};
+use wrinkle_runtime::output::OutputError;
 
 #[derive(Parser)]
 #[command(name = "wrinkle", version, about = "Compiler for procedural bump maps")]
@@ -440,40 +441,11 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     if path == Path::new("-") {
         return write_stdout(bytes);
     }
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        let why = if dir.exists() {
-            "is not a folder"
-        } else {
-            "does not exist"
+    wrinkle_runtime::output::write_atomically(path, |out| out.write_all(bytes)).map_err(|e| {
+        let why = match e {
+            OutputError::Io(message) => message,
+            OutputError::Write(e) => e.to_string(),
         };
-        return Err(Failure(format!(
-            "error: cannot write {}: the folder {} {why}",
-            path.display(),
-            dir.display()
-        )));
-    }
-    if path.is_dir() {
-        return Err(Failure(format!(
-            "error: cannot write {}: it is a folder (name the output file)",
-            path.display()
-        )));
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.wrinkle-{}.tmp", std::process::id()));
-    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Failure(format!(
-            "error: cannot write {}: {e}",
-            path.display()
-        )));
-    }
-    Ok(())
+        Failure(format!("error: cannot write {}: {why}", path.display()))
+    })
 }

@@ -224,13 +224,26 @@ fn environment(args: &PreviewArgs) -> Result<Environment, String> {
 }
 
 fn output_path(args: &PreviewArgs) -> Result<PathBuf, String> {
-    match &args.output {
-        Some(p) => Ok(p.clone()),
+    let output = match &args.output {
+        Some(p) => p.clone(),
         None if args.file == "-" => {
-            Err("error: reading standard input: name the output with -o OUT.png (or -o - for standard output)".into())
+            return Err("error: reading standard input: name the output with -o OUT.png (or -o - for standard output)".into());
         }
-        None => Ok(Path::new(&args.file).with_extension("png")),
+        None => Path::new(&args.file).with_extension("png"),
+    };
+    // The image must not replace the shader it renders (`preview art.png`
+    // of a source named so, or `-o` naming the source).
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if args.file != "-" && same(&output, Path::new(&args.file)) {
+        return Err(format!(
+            "error: the output {} is the source file itself: name the image with -o OUT.png",
+            output.display()
+        ));
     }
+    Ok(output)
 }
 
 /// An indicatif bar on standard error that only appears once the work has

@@ -189,3 +189,24 @@ fn diagnostics_fail_the_preview() {
     assert!(stderr(&o).contains("<stdin>"), "{}", stderr(&o));
     assert!(o.stdout.is_empty());
 }
+
+/// The image never replaces the shader it renders: a source named `*.png`
+/// (whose default output is itself) or `-o` naming the source is refused,
+/// and the source is left as it was.
+#[test]
+fn preview_refuses_to_overwrite_its_own_source() {
+    let dir = std::env::temp_dir().join(format!("wrinkle-cli-self-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let source = dir.join("ripple.png");
+    std::fs::write(&source, RIPPLE).unwrap();
+    let path = source.to_str().unwrap();
+    for args in [
+        vec!["preview", path, "--size", "16"],
+        vec!["preview", path, "-o", path, "--size", "16"],
+    ] {
+        let o = wrinkle(&args, None);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains("is the source file itself"), "{}", stderr(&o));
+        assert_eq!(std::fs::read_to_string(&source).unwrap(), RIPPLE);
+    }
+}

@@ -5,4 +5,5 @@
 //! of points or whole pixel grids; see its example. [`render`] is the CPU
 //! preview renderer built on it.
 pub mod jit;
+pub mod output;
 pub mod render;

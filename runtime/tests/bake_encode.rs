@@ -5,11 +5,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod bake_support;
+mod files_support;
 
 use std::io::Cursor;
-use std::path::Path;
 
 use bake_support::bake;
+use files_support::entries;
 use wrinkle_runtime::render::bake::{
     BakeError, BakeOptions, encode_unit, height_level, write_albedo_png, write_atomically,
     write_height_exr, write_height_png16, write_rgb_png,
@@ -49,19 +50,7 @@ fn decode_png(data: &[u8]) -> Decoded {
 }
 
 fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("wrinkle-bake-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn entries(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
+    files_support::temp_dir("bake", name)
 }
 
 #[test]

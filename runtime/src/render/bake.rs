@@ -36,7 +36,6 @@ use std::fmt;
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 use wrinkle_compiler::back::wgsl::{self, ExportNames, Target};
@@ -44,6 +43,7 @@ use wrinkle_compiler::ir::{self, ParamValues};
 
 use super::gpu::{Bound, Gpu, GpuError, Resource};
 use crate::jit::{Entry, JitError, JitShader};
+use crate::output::OutputError;
 
 /// The largest width or height a bake accepts.
 pub const MAX_SIDE: u32 = 16384;
@@ -696,49 +696,20 @@ pub fn write_height_exr<W: Write + Seek>(
         .map_err(encode_error)
 }
 
-/// Creates `path` atomically: `write` fills a temporary file in the same
-/// folder, which is renamed over `path` only when everything succeeded, so
-/// a failed run never leaves a truncated file (and leaves an existing file
-/// as it was). A missing folder is an error naming it.
+/// Creates `path` atomically ([`crate::output::write_atomically`]): `write`
+/// fills a temporary file in the same folder, which is renamed over `path`
+/// only when everything succeeded, so a failed run never leaves a truncated
+/// file (and leaves an existing file as it was). A missing folder is an
+/// error naming it.
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), BakeError>,
 ) -> Result<(), BakeError> {
-    let io = |message: String| BakeError::Io {
-        path: path.to_path_buf(),
-        message,
-    };
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !folder.is_dir() {
-        return Err(io(format!(
-            "the folder {} does not exist",
-            folder.display()
-        )));
-    }
-    let name = path
-        .file_name()
-        .ok_or_else(|| io("the path names no file".into()))?
-        .to_string_lossy();
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let serial = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let temp = folder.join(format!(
-        ".{name}.wrinkle-{}-{serial}.tmp",
-        std::process::id()
-    ));
-    let file = File::options()
-        .write(true)
-        .create_new(true)
-        .open(&temp)
-        .map_err(|e| io(e.to_string()))?;
-    let mut buffered = BufWriter::with_capacity(1 << 20, file);
-    let result = write(&mut buffered)
-        .and_then(|()| buffered.flush().map_err(|e| io(e.to_string())))
-        .and_then(|()| std::fs::rename(&temp, path).map_err(|e| io(e.to_string())));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temp);
-    }
-    result
+    crate::output::write_atomically(path, write).map_err(|e| match e {
+        OutputError::Io(message) => BakeError::Io {
+            path: path.to_path_buf(),
+            message,
+        },
+        OutputError::Write(e) => e,
+    })
 }

@@ -6,6 +6,7 @@
 //! errors carrying a message, ready to print.
 
 use std::fmt;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -31,6 +32,7 @@ use super::shapes::{Shape, ShapeKind};
 use super::surface::Surface;
 use super::text::Canvas;
 use crate::jit::{Entry, JitError, JitOptions, JitShader};
+use crate::output::OutputError;
 
 /// What `--mode` shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -637,31 +639,14 @@ pub fn encode_png(image: &Image) -> Result<Vec<u8>, PreviewError> {
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and
-/// a rename, so readers never see a partial file.
+/// a rename, so readers never see a partial file
+/// ([`crate::output::write_atomically`]).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PreviewError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(PreviewError::Io(format!(
-            "cannot write {}: the folder {} does not exist",
-            path.display(),
-            dir.display()
-        )));
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.wrinkle-{}.tmp", std::process::id()));
-    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(PreviewError::Io(format!(
-            "cannot write {}: {e}",
-            path.display()
-        )));
-    }
-    Ok(())
+    crate::output::write_atomically(path, |out| out.write_all(bytes)).map_err(|e| {
+        let why = match e {
+            OutputError::Io(message) => message,
+            OutputError::Write(e) => e.to_string(),
+        };
+        PreviewError::Io(format!("cannot write {}: {why}", path.display()))
+    })
 }
