@@ -206,7 +206,11 @@ fn preview_refuses_to_overwrite_its_own_source() {
     ] {
         let o = wrinkle(&args, None);
         assert_eq!(o.status.code(), Some(1), "{args:?}");
-        assert!(stderr(&o).contains("is the source file itself"), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("is the source file itself"),
+            "{}",
+            stderr(&o)
+        );
         assert_eq!(std::fs::read_to_string(&source).unwrap(), RIPPLE);
     }
 }

@@ -61,7 +61,12 @@ impl fmt::Display for ParamError {
                 lo,
                 hi,
             } => {
-                write!(f, "param `{name}`: {value} is outside its range {lo}..{hi}")
+                write!(
+                    f,
+                    "param `{name}`: {value} is outside its range {}..{}",
+                    format_bound(*lo),
+                    format_bound(*hi)
+                )
             }
             ParamError::ForeignValues { params, values } => write!(
                 f,
@@ -73,6 +78,16 @@ impl fmt::Display for ParamError {
 }
 
 impl std::error::Error for ParamError {}
+
+/// A range bound as the source wrote it: bounds are f32 (or i32) values
+/// held in an f64, so `0.1` is shown as `0.1`, not `0.10000000149011612`.
+pub fn format_bound(x: f64) -> String {
+    if x.fract() == 0.0 && x.abs() < 9.0e15 {
+        format!("{}", x as i64)
+    } else {
+        format!("{}", x as f32)
+    }
+}
 
 /// "valid params: freq: float = 40 in 1..200, amp: float = 0.01".
 pub fn describe_params(params: &[Param]) -> String {
@@ -92,7 +107,13 @@ pub fn describe_params(params: &[Param]) -> String {
                     .join(","),
             };
             match p.range {
-                Some((lo, hi)) => format!("{}: {} = {default} in {lo}..{hi}", p.name, p.ty),
+                Some((lo, hi)) => format!(
+                    "{}: {} = {default} in {}..{}",
+                    p.name,
+                    p.ty,
+                    format_bound(lo),
+                    format_bound(hi)
+                ),
                 None => format!("{}: {} = {default}", p.name, p.ty),
             }
         })
@@ -181,4 +202,32 @@ pub fn apply_assignment(
         *slot = v;
     }
     Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_bounds_are_shown_as_written() {
+        assert_eq!(format_bound(f64::from(0.1f32)), "0.1");
+        assert_eq!(format_bound(f64::from(0.7f32)), "0.7");
+        assert_eq!(format_bound(200.0), "200");
+        assert_eq!(format_bound(-2147483648.0), "-2147483648");
+        assert_eq!(format_bound(f64::from(1e20f32)), "100000000000000000000");
+        let compiled = crate::compile(
+            "param amp: float = 0.3 in 0.1..0.7;\n\
+             fn height(u: float, v: float) -> float { return amp * u; }",
+            "p.bump",
+        )
+        .unwrap();
+        let mut values = ParamValues::defaults(&compiled.module);
+        let err = apply_assignment(&compiled.module, &mut values, "amp=0.8").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "param `amp`: 0.8 is outside its range 0.1..0.7"
+        );
+        assert!(describe_params(&compiled.module.params).contains("amp: float = 0.3 in 0.1..0.7"));
+    }
 }

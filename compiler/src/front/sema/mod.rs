@@ -13,8 +13,8 @@ pub mod typeck;
 
 use crate::diag::Diagnostic;
 use crate::front::ast::{self, ExprKind, Item};
-use crate::interp;
 use crate::ir::{self, ConstValue, Span, Type};
+use crate::{interp, params};
 use std::collections::HashMap;
 use tast::{FnId, TFn, VarKind};
 use typeck::{Checker, Context};
@@ -336,7 +336,12 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                 };
                 if l > h {
                     diags.push(Diagnostic::error(
-                        format!("empty range {l}..{h} for param `{}`", p.name.name),
+                        format!(
+                            "empty range {}..{} for param `{}`",
+                            params::format_bound(l),
+                            params::format_bound(h),
+                            p.name.name
+                        ),
                         lo.span.to(hi.span),
                         "the low bound is above the high bound",
                     ));
@@ -351,8 +356,10 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                     diags.push(
                         Diagnostic::error(
                             format!(
-                                "the default of `{}` is outside its range {l}..{h}",
-                                p.name.name
+                                "the default of `{}` is outside its range {}..{}",
+                                p.name.name,
+                                params::format_bound(l),
+                                params::format_bound(h)
                             ),
                             p.default.span,
                             "not in the range",

@@ -406,6 +406,12 @@ impl<'g> Checker<'g> {
                 span,
             });
         }
+        if self.g.param_names.contains(&id.name) {
+            // A declared param whose declaration failed (its default, type
+            // or range): that error is already reported, so a use of it is
+            // not a second one.
+            return Checked::error(span);
+        }
         let mut d = Diagnostic::error(
             format!("cannot find `{}` in this scope", id.name),
             span,
