@@ -289,7 +289,9 @@ fn awkward_encodings_through_the_command_line() {
 #[test]
 fn thousands_of_errors_on_one_line_render_a_bounded_report() {
     // Each rendered diagnostic repeats its source line: 4,000 errors on one
-    // 48 KB line once printed 770 MB. Only the first 100 are rendered.
+    // 48 KB line once printed 770 MB. At most 100 are rendered, and none
+    // once the report has reached 1 MiB (a 1 MiB line with 200 errors
+    // printed 105 MB within the 100).
     let source = format!(
         "fn height(u: float, v: float) -> float {{ {}return u; }}\n",
         "let s = u * 2.0; ".repeat(4000)
@@ -301,12 +303,39 @@ fn thousands_of_errors_on_one_line_render_a_bounded_report() {
     let text = err.render();
     assert!(started.elapsed() < FIVE_SECONDS, "{:?}", started.elapsed());
     let shown = text.matches("--> many.bump:").count();
-    assert_eq!(shown, wrinkle_compiler::diag::MAX_RENDERED, "{shown}");
     assert!(
-        text.contains("3899 more diagnostics not shown (only the first 100 are)"),
-        "{}",
+        (1..wrinkle_compiler::diag::MAX_RENDERED).contains(&shown),
+        "{shown}"
+    );
+    let one = 2 * source.len() + 1000;
+    assert!(
+        text.len() <= wrinkle_compiler::diag::MAX_RENDERED_BYTES + one,
+        "{} bytes",
+        text.len()
+    );
+    let count = format!(
+        "{} more diagnostics not shown (only the first {shown} are)",
+        err.diagnostics.len() - shown
+    );
+    assert!(
+        text.contains(&count),
+        "no `{count}` in {}",
         &text[text.len().saturating_sub(300)..]
     );
+    // A report of short lines still shows the first 100.
+    let short = format!(
+        "fn height(u: float, v: float) -> float {{\n{}return u; }}\n",
+        "let s = u * 2.0;\n".repeat(400)
+    );
+    let text = wrinkle_compiler::compile(&short, "many.bump")
+        .err()
+        .unwrap()
+        .render();
+    assert_eq!(
+        text.matches("--> many.bump:").count(),
+        wrinkle_compiler::diag::MAX_RENDERED
+    );
+    assert!(text.contains("299 more diagnostics not shown (only the first 100 are)"));
 }
 
 /// Runs `wrinkle args…` with `feed` writing its standard input until the

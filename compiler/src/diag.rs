@@ -197,6 +197,11 @@ impl SourceMap {
 /// errors on one long line would otherwise print gigabytes.
 pub const MAX_RENDERED: usize = 100;
 
+/// Once the report is this long, no further diagnostic is rendered (they
+/// are counted instead): each repeats its whole source line, and a 1 MiB
+/// one-line file with 200 errors printed 105 MB within [`MAX_RENDERED`].
+pub const MAX_RENDERED_BYTES: usize = 1 << 20;
+
 /// Renders diagnostics like rustc: `error: …`, `--> file:line:col`, the
 /// source line with the span underlined, then help and notes (at most
 /// [`MAX_RENDERED`] of them).
@@ -218,7 +223,12 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
         ..term::Config::default()
     };
     let mut out = String::new();
+    let mut shown_count = 0;
     for d in diagnostics.iter().take(MAX_RENDERED) {
+        if out.len() >= MAX_RENDERED_BYTES {
+            break;
+        }
+        shown_count += 1;
         let mut diag = match d.severity {
             Severity::Error => cs::Diagnostic::error(),
             Severity::Warning => cs::Diagnostic::warning(),
@@ -255,11 +265,11 @@ pub fn render(diagnostics: &[Diagnostic], sources: &SourceMap) -> String {
             }
         }
     }
-    if let Some(hidden) = diagnostics.len().checked_sub(MAX_RENDERED)
+    if let Some(hidden) = diagnostics.len().checked_sub(shown_count)
         && hidden > 0
     {
         out.push_str(&format!(
-            "error: {hidden} more diagnostics not shown (only the first {MAX_RENDERED} are)\n"
+            "error: {hidden} more diagnostics not shown (only the first {shown_count} are)\n"
         ));
     }
     out
