@@ -525,18 +525,29 @@ fn check_recursion(
                     Some(1) => {
                         found = true;
                         let start = stack.iter().position(|(f, _)| *f == callee).unwrap_or(0);
+                        // An overloaded name is shown with its parameter
+                        // types, so `f(float) → f(vec2) → f(float)` is
+                        // not the puzzle `f → f → f`.
+                        let label = |id: FnId| {
+                            globals.fns.get(id).map(|d| {
+                                let overloaded = globals
+                                    .fns_by_name
+                                    .get(&d.name)
+                                    .is_some_and(|v| v.len() > 1);
+                                if overloaded {
+                                    format!("{}({})", d.name, type_list(&d.params))
+                                } else {
+                                    d.name.clone()
+                                }
+                            })
+                        };
                         let mut names: Vec<String> = stack
                             .get(start..)
                             .unwrap_or(&[])
                             .iter()
-                            .filter_map(|(f, _)| globals.fns.get(*f).map(|d| d.name.clone()))
+                            .filter_map(|(f, _)| label(*f))
                             .collect();
-                        names.push(
-                            globals
-                                .fns
-                                .get(callee)
-                                .map_or_else(String::new, |d| d.name.clone()),
-                        );
+                        names.push(label(callee).unwrap_or_default());
                         let msg = if names.len() == 2 {
                             format!(
                                 "function `{}` calls itself",
