@@ -314,6 +314,11 @@ fn host_isa(regalloc: &str) -> Result<OwnedTargetIsa, JitError> {
         "false"
     };
     flags.set("enable_verifier", verify).map_err(host)?;
+    // A frame over a page touches every page in the prologue, so a stack
+    // too small for a kernel faults on its guard page instead of writing
+    // past it (frames over 256 KiB get a thread of their own anyway).
+    flags.set("enable_probestack", "true").map_err(host)?;
+    flags.set("probestack_strategy", "inline").map_err(host)?;
     // cranelift-jit needs absolute, non-PIC code.
     flags.set("use_colocated_libcalls", "false").map_err(host)?;
     flags.set("is_pic", "false").map_err(host)?;
