@@ -787,7 +787,8 @@ fn fractals_are_their_documented_octave_sums() {
 /// sooner; the fractal sums count octaves past 2^64 as 0, so every octave
 /// count up to the loop's 1024 gives a finite value in the documented range
 /// and a finite gradient, in the interpreter and in both JIT flavours
-/// alike. They were NaN from 126 octaves on.
+/// alike, gains above 1 included. They were NaN from 126 octaves on, and
+/// with a gain of 1.1 at 1024 octaves (the amplitudes overflowed).
 #[test]
 fn fractals_stay_finite_and_in_range_at_any_octave_count() {
     use wrinkle_runtime::jit::{JitOptions, JitShader};
@@ -804,6 +805,9 @@ fn fractals_stay_finite_and_in_range_at_any_octave_count() {
             ("fbm(p, N)".to_string(), -1.0, 1.0),
             ("fbm(p, N, 2.0, 0.9)".to_string(), -1.0, 1.0),
             ("fbm(p, N, 1.5, 0.7)".to_string(), -1.0, 1.0),
+            // Gains above 1: the sums are rescaled before they overflow.
+            ("fbm(p, N, 2.0, 1.1)".to_string(), -1.0, 1.0),
+            ("fbm(p, N, 2.0, 4.0)".to_string(), -1.0, 1.0),
             ("ridged(p, N)".to_string(), 0.0, 1.0),
             ("turbulence(p, N)".to_string(), 0.0, 1.0),
             (format!("fbm(p, N, {ty}(4.0))"), -1.0, 1.0),
@@ -819,7 +823,7 @@ fn fractals_stay_finite_and_in_range_at_any_octave_count() {
                 JitShader::compile(&c.module).unwrap(),
                 JitShader::compile_with(&c.module, JitOptions::FAST).unwrap(),
             ];
-            for n in [125, 126, 127, 200, 1024, 5000] {
+            for n in [64, 125, 126, 127, 200, 1024, 5000] {
                 let mut e = Eval::new(&c, &[format!("N={n}")]);
                 for (u, v) in points {
                     let got = e.grad(u, v);
