@@ -1246,6 +1246,9 @@ def fbm2(p, octaves, lacunarity=2.0, gain=0.5, noise=None):
         norm = norm + abs_(amp)
         q = _wr_octave2(q, lift(lacunarity))
         amp = amp * gain
+        if norm.v > 4294967296.0:
+            # fbm's exact rescaling for gains above 1.
+            total, norm, amp = total * 2.0**-32, norm * 2.0**-32, amp * 2.0**-32
     if norm <= 0.0:
         return lift(0.0)
     return total / norm
