@@ -255,3 +255,75 @@ fn bake_kernel_matches_the_cpu_formula() {
         assert!(normals.chunks(4).any(|px| px[0] < 100 || px[0] > 156));
     }
 }
+
+/// `log` and `log2` are polynomials (`log.rs`), within 2 ulp of the exact
+/// logarithm everywhere, near 1 too, where the targets' builtins are only
+/// bounded absolutely (2^-21 in Vulkan: 1e-4 relative once a modulo
+/// amplified it on lavapipe), with C's values at 0, below 0 and at inf.
+/// Subnormal inputs are left out: a GPU may flush them to 0.
+#[test]
+fn logarithms_are_accurate_on_the_gpu() {
+    let Some(gpu) = gpu("logarithms_are_accurate_on_the_gpu") else {
+        return;
+    };
+    let source = "fn height(u: float, v: float) -> float { return log(u); }\n\
+                  fn albedo(u: float, v: float) -> vec3 { return vec3(log2(u), log(vec2(v, u)).x, log2(vec3(v)).z); }\n";
+    let module = wrinkle_compiler::compile(source, "logs.bump")
+        .unwrap()
+        .module;
+    let mut xs: Vec<f32> = Vec::new();
+    for k in -2000..=2000 {
+        xs.push(1.0 + k as f32 * 2f32.powi(-18));
+    }
+    for k in 0..2000 {
+        // Log-uniform over [2^-120, 2^120].
+        xs.push(2f32.powf(-120.0 + 240.0 * k as f32 / 1999.0));
+    }
+    xs.extend([
+        0.975_424,
+        0.5,
+        2.0,
+        std::f32::consts::SQRT_2,
+        f32::from_bits(std::f32::consts::SQRT_2.to_bits() + 1),
+        f32::MIN_POSITIVE,
+        f32::MAX,
+    ]);
+    let specials = [0.0f32, -0.0, -1.0, f32::INFINITY];
+    let points: Vec<[f32; 2]> = xs.iter().chain(&specials).map(|&x| [x, x]).collect();
+    let results = run_probe(
+        &gpu,
+        &module,
+        &Options::default(),
+        &ParamValues { values: Vec::new() },
+        &points,
+    );
+    let mut worst = 0.0f64;
+    let mut failures = Vec::new();
+    for (point, got) in points.iter().zip(&results) {
+        let x = f64::from(point[0]);
+        let want = [x.ln(), x.log2(), x.ln(), x.log2()];
+        let values = [got[0], got[4], got[5], got[6]];
+        for (g, w) in values.into_iter().zip(want) {
+            let ok = if w.is_finite() {
+                let ulp = f64::from(f32::EPSILON) * w.abs().max(f64::from(f32::MIN_POSITIVE));
+                let err = (f64::from(g) - w).abs() / ulp;
+                worst = worst.max(err);
+                err <= 2.0
+            } else {
+                (w.is_nan() && g.is_nan()) || f64::from(g) == w
+            };
+            if !ok {
+                failures.push(format!("log of {x:e}: GPU {g:e}, exact {w:e}"));
+            }
+        }
+    }
+    eprintln!(
+        "GPU log/log2: worst {worst:.2} ulp over {} points",
+        points.len()
+    );
+    assert!(
+        failures.is_empty(),
+        "{}",
+        failures[..failures.len().min(20)].join("\n")
+    );
+}

@@ -23,13 +23,15 @@ pub(super) enum Helper {
     Atan,
     Atan2,
     Pow,
+    Log,
+    Log2,
     IntDiv,
     IntMod,
     FloatToInt,
 }
 
 impl Helper {
-    const ALL: [Helper; 11] = [
+    const ALL: [Helper; 13] = [
         Helper::Sin,
         Helper::Cos,
         Helper::Tan,
@@ -38,6 +40,8 @@ impl Helper {
         Helper::Atan,
         Helper::Atan2,
         Helper::Pow,
+        Helper::Log,
+        Helper::Log2,
         Helper::IntDiv,
         Helper::IntMod,
         Helper::FloatToInt,
@@ -53,6 +57,8 @@ impl Helper {
             Helper::Atan => "atan",
             Helper::Atan2 => "atan2",
             Helper::Pow => "pow",
+            Helper::Log => "log",
+            Helper::Log2 => "log_two",
             Helper::IntDiv => "div",
             Helper::IntMod => "mod",
             Helper::FloatToInt => "to_int",
@@ -77,6 +83,8 @@ impl Helper {
             Builtin::Atan => Helper::Atan,
             Builtin::Atan2 => Helper::Atan2,
             Builtin::Pow => Helper::Pow,
+            Builtin::Log => Helper::Log,
+            Builtin::Log2 => Helper::Log2,
             _ => return None,
         })
     }
@@ -177,6 +185,8 @@ pub(super) fn build(
         Helper::Atan => b.atan(x, width),
         Helper::Atan2 => b.atan2(x, y, width),
         Helper::Pow => b.pow(x, y, width),
+        Helper::Log => b.log(x, width),
+        Helper::Log2 => b.log2(x, width),
         Helper::IntDiv => b.int_div(x, y),
         Helper::IntMod => b.int_mod(x, y),
         Helper::FloatToInt => b.float_to_int(x),

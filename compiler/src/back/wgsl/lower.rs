@@ -156,6 +156,8 @@ impl Lowerer<'_, '_> {
             Helper::Atan => b.atan(x, width),
             Helper::Atan2 => b.atan2(x, y, width),
             Helper::Pow => b.pow(x, y, width),
+            Helper::Log => b.log(x, width),
+            Helper::Log2 => b.log2(x, width),
             Helper::IntDiv => b.int_div(x, y),
             Helper::IntMod => b.int_mod(x, y),
             Helper::FloatToInt => b.float_to_int(x),
@@ -621,8 +623,6 @@ impl Lowerer<'_, '_> {
             Builtin::InverseSqrt => b.inverse_sqrt(x, width),
             Builtin::Exp => b.math1(MathFunction::Exp, x),
             Builtin::Exp2 => b.math1(MathFunction::Exp2, x),
-            Builtin::Log => b.math1(MathFunction::Log, x),
-            Builtin::Log2 => b.math1(MathFunction::Log2, x),
             Builtin::Sinh => b.math1(MathFunction::Sinh, x),
             Builtin::Cosh => b.math1(MathFunction::Cosh, x),
             Builtin::Tanh => b.tanh(x, width),
@@ -646,7 +646,9 @@ impl Lowerer<'_, '_> {
             | Builtin::Acos
             | Builtin::Atan
             | Builtin::Atan2
-            | Builtin::Pow => {
+            | Builtin::Pow
+            | Builtin::Log
+            | Builtin::Log2 => {
                 return Err(WgslError::Internal {
                     message: format!("{} has a helper", builtin.name()),
                 });

@@ -39,8 +39,10 @@
 //! run `clamp(end - start, 0, 1024)` times, the difference taken in u32 so
 //! that no i32 overflow can occur. `sin cos tan asin acos atan atan2` are
 //! Cephes polynomials (`trig.rs`): WGSL only promises 2^-11 absolute and
-//! 4096 ulp for the builtins. `exp exp2 log log2 sqrt sinh cosh` and the
-//! magnitude in `pow` use the target's builtins. The heavier operations are
+//! 4096 ulp for the builtins; `log log2` are Cephes polynomials too
+//! (`log.rs`): Vulkan bounds the builtins near 1 only absolutely.
+//! `exp exp2 sqrt sinh cosh` and the magnitude in `pow` use the target's
+//! builtins. The heavier operations are
 //! helper functions (`wrinkle_sin`, `wrinkle_vec3_pow`, `wrinkle_div`, …,
 //! prefixed like the exports). Drivers may fuse `a*b + c`, so results differ
 //! from the interpreter by rounding, amplified where a program is
@@ -60,6 +62,7 @@ mod check;
 mod helpers;
 mod kernel;
 mod layout;
+mod log;
 mod lower;
 mod rename;
 mod semantics;

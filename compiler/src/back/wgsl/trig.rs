@@ -47,7 +47,7 @@ struct Reduced {
 
 impl FnBuilder<'_> {
     /// `((c0*z + c1)*z + c2)…` by Horner's rule.
-    fn horner(&mut self, z: Expr, coeffs: &[f32], width: usize) -> Expr {
+    pub(super) fn horner(&mut self, z: Expr, coeffs: &[f32], width: usize) -> Expr {
         // An empty coefficient list is the zero polynomial.
         let (&leading, rest) = coeffs.split_first().unwrap_or((&0.0, &[]));
         let mut acc = self.f32s(leading, width);
