@@ -5,7 +5,6 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use wrinkle_compiler::ir::ParamValues;
 use wrinkle_compiler::{Compiled, interp, params};
-use wrinkle_runtime::output::OutputError;
 
 #[derive(Parser)]
 #[command(name = "wrinkle", version, about = "Compiler for procedural bump maps")]
@@ -169,9 +168,8 @@ pub fn run() -> i32 {
 /// subcommand reads its FILE through this.
 pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
     if file == "-" {
-        let bytes = read_bounded(std::io::stdin().lock(), "<stdin>")
-            .map_err(|e| format!("error: cannot read standard input: {e}"))?;
-        return Ok((bytes?, "<stdin>".to_string()));
+        let bytes = read_bounded(std::io::stdin().lock(), "<stdin>", "standard input")?;
+        return Ok((bytes, "<stdin>".to_string()));
     }
     let path = Path::new(file);
     // Refuse huge files before reading them whole.
@@ -185,9 +183,7 @@ pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
     }
     let opened =
         std::fs::File::open(path).map_err(|e| format!("error: cannot read {file}: {e}"))?;
-    let bytes =
-        read_bounded(opened, file).map_err(|e| format!("error: cannot read {file}: {e}"))?;
-    Ok((bytes?, file.to_string()))
+    Ok((read_bounded(opened, file, file)?, file.to_string()))
 }
 
 /// Bytes read before a source is refused unread: past the compiler's 1 MiB
@@ -196,16 +192,20 @@ pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
 /// that never ends.
 const READ_LIMIT: u64 = (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4;
 
-/// At most [`READ_LIMIT`] bytes of `reader`; more is the outer error.
-fn read_bounded(reader: impl Read, name: &str) -> std::io::Result<Result<Vec<u8>, String>> {
+/// All of `reader`, refused past [`READ_LIMIT`] bytes; `name` is the
+/// source's name in the message, `what` what could not be read.
+fn read_bounded(reader: impl Read, name: &str, what: &str) -> Result<Vec<u8>, String> {
     let mut bytes = Vec::new();
-    reader.take(READ_LIMIT + 1).read_to_end(&mut bytes)?;
+    reader
+        .take(READ_LIMIT + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("error: cannot read {what}: {e}"))?;
     if bytes.len() as u64 > READ_LIMIT {
-        return Ok(Err(format!(
+        return Err(format!(
             "error: {name}: source file too large: more than {READ_LIMIT} bytes (the limit is 1 MiB)"
-        )));
+        ));
     }
-    Ok(Ok(bytes))
+    Ok(bytes)
 }
 
 fn compile_file(file: &str) -> Result<Compiled, Failure> {
@@ -441,11 +441,6 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
     if path == Path::new("-") {
         return write_stdout(bytes);
     }
-    wrinkle_runtime::output::write_atomically(path, |out| out.write_all(bytes)).map_err(|e| {
-        let why = match e {
-            OutputError::Io(message) => message,
-            OutputError::Write(e) => e.to_string(),
-        };
-        Failure(format!("error: cannot write {}: {why}", path.display()))
-    })
+    wrinkle_runtime::output::write_atomically(path, |out| out.write_all(bytes))
+        .map_err(|e| Failure(format!("error: cannot write {}: {e}", path.display())))
 }

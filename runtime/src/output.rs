@@ -23,6 +23,15 @@ pub enum OutputError<E> {
     Write(E),
 }
 
+impl<E: std::fmt::Display> std::fmt::Display for OutputError<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OutputError::Io(message) => f.write_str(message),
+            OutputError::Write(e) => e.fmt(f),
+        }
+    }
+}
+
 /// Creates or replaces `path` with what `write` produces: through a
 /// temporary file in the same folder and a rename when `path` is (or will
 /// be) a regular file, so readers never see a partial file and a failure

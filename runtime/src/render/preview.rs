@@ -32,7 +32,6 @@ use super::shapes::{Shape, ShapeKind};
 use super::surface::Surface;
 use super::text::Canvas;
 use crate::jit::{Entry, JitError, JitOptions, JitShader};
-use crate::output::OutputError;
 
 /// What `--mode` shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -642,11 +641,6 @@ pub fn encode_png(image: &Image) -> Result<Vec<u8>, PreviewError> {
 /// a rename, so readers never see a partial file
 /// ([`crate::output::write_atomically`]).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PreviewError> {
-    crate::output::write_atomically(path, |out| out.write_all(bytes)).map_err(|e| {
-        let why = match e {
-            OutputError::Io(message) => message,
-            OutputError::Write(e) => e.to_string(),
-        };
-        PreviewError::Io(format!("cannot write {}: {why}", path.display()))
-    })
+    crate::output::write_atomically(path, |out| out.write_all(bytes))
+        .map_err(|e| PreviewError::Io(format!("cannot write {}: {e}", path.display())))
 }

@@ -36,8 +36,8 @@ const LN2_LO: f32 = -2.121_944_4e-4;
 const LOG2E_MINUS_1: f32 = 0.442_695_04;
 
 impl FnBuilder<'_> {
-    /// `(f, e, z, y)`: x = (1 + f)·2^e with 1 + f in [√½, √2), z = f², and
-    /// y = f³·P(f) - z/2, so log(1 + f) = f + y.
+    /// `(f, e, y)`: x = (1 + f)·2^e with 1 + f in [√½, √2), and
+    /// y = f³·P(f) - f²/2, so log(1 + f) = f + y.
     fn log_reduce(&mut self, x: Expr, width: usize) -> (Expr, Expr, Expr) {
         let smallest_normal = self.f32s(f32::MIN_POSITIVE, width);
         let subnormal = self.lt(x, smallest_normal);
@@ -83,15 +83,14 @@ impl FnBuilder<'_> {
         let zero = self.f32s(0.0, width);
         let infinity = self.f32s(f32::INFINITY, width);
         let minus_infinity = self.f32s(f32::NEG_INFINITY, width);
-        let nan = self.f32s(f32::NAN, width);
         let is_zero = self.eq(x, zero);
         let negative = self.lt(x, zero);
         let is_infinite = self.eq(x, infinity);
         let is_nan = self.is_nan(x, width);
         let r = self.select(is_infinite, infinity, result);
         let r = self.select(is_zero, minus_infinity, r);
-        let r = self.select(negative, nan, r);
-        self.select(is_nan, nan, r)
+        let undefined = self.or(negative, is_nan, width);
+        self.nan_if(undefined, r, width)
     }
 
     pub fn log(&mut self, x: Expr, width: usize) -> Expr {

@@ -66,7 +66,7 @@ impl FnBuilder<'_> {
         self.select(negative, negated, y)
     }
 
-    fn nan_if(&mut self, condition: Expr, value: Expr, width: usize) -> Expr {
+    pub(super) fn nan_if(&mut self, condition: Expr, value: Expr, width: usize) -> Expr {
         let nan = self.f32s(f32::NAN, width);
         self.select(condition, nan, value)
     }
