@@ -109,10 +109,12 @@ fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
     let fast = JitOptions {
         allow_fma,
         fast_math: true,
+        ..JitOptions::PRECISE
     };
     let precise = JitOptions {
         allow_fma,
         fast_math: false,
+        ..JitOptions::PRECISE
     };
     // (fast case, precise case): the cases give sin/cos's fast bound and
     // exp's precise one.
@@ -389,6 +391,7 @@ fn sin_cos_next_to_multiples_of_half_pi() {
                 let options = JitOptions {
                     allow_fma,
                     fast_math,
+                    ..JitOptions::PRECISE
                 };
                 let jit = shader(b, options, paired);
                 let zeros = vec![0.0; xs.len()];

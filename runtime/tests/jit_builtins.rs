@@ -134,6 +134,7 @@ fn compile(m: &Module) -> Vec<JitShader> {
             let options = JitOptions {
                 allow_fma,
                 fast_math,
+                ..JitOptions::PRECISE
             };
             shaders.push(JitShader::compile_with(m, options).expect("compile"));
         }

@@ -29,6 +29,7 @@ fn check(m: &Module, params: &ParamValues, want: impl Fn(f32, f32) -> f32, what:
         let options = JitOptions {
             allow_fma,
             fast_math: allow_fma,
+            ..JitOptions::PRECISE
         };
         let jit = JitShader::compile_with(m, options).unwrap();
         for n in COUNTS {

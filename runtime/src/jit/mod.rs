@@ -103,6 +103,12 @@ pub struct JitOptions {
     /// default, so `wrinkle eval` and library users get the interpreter's
     /// values; the renderer turns it on ([`JitOptions::FAST`]).
     pub fast_math: bool,
+    /// Cranelift instructions each kernel may spend on inline
+    /// transcendentals; past them, each is a call to a helper compiled once
+    /// per shader, with the same bits (`clif::MATH_INLINE_INSTRUCTIONS`, 5×
+    /// what the largest example needs, so only very large programs call out;
+    /// 0 calls every one).
+    pub inline_math: usize,
 }
 
 impl JitOptions {
@@ -110,6 +116,7 @@ impl JitOptions {
     pub const PRECISE: JitOptions = JitOptions {
         allow_fma: true,
         fast_math: false,
+        inline_math: clif::MATH_INLINE_INSTRUCTIONS,
     };
 
     /// What the renderer uses: FMA where the host has it, fast `sin`/`cos`/`exp`.
@@ -137,6 +144,8 @@ pub struct CompileTimes {
     /// Kernels over [`LARGE_KERNEL_INSTRUCTIONS`], given the single-pass
     /// register allocator.
     pub large_kernels: usize,
+    /// Out-of-line math helpers the kernels call ([`JitOptions::inline_math`]).
+    pub math_helpers: usize,
 }
 
 /// A shader compiled to native code.
@@ -206,6 +215,8 @@ struct CompiledKernel {
     large: bool,
     /// Stack bytes of its frame.
     frame_bytes: usize,
+    /// The math helpers it calls.
+    helpers: Vec<clif::MathHelper>,
 }
 
 fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
@@ -223,34 +234,85 @@ struct KernelIsas<'a> {
     large: &'a dyn TargetIsa,
 }
 
+/// How a kernel is lowered: the same for every kernel of a shader.
+#[derive(Clone, Copy)]
+struct Lowering<'a> {
+    params: &'a [ir::Param],
+    features: Features,
+    frontend: TargetFrontendConfig,
+    signature: &'a Signature,
+    helpers: &'a clif::MathHelpers,
+    inline_math: usize,
+}
+
 /// Lowers `function` and compiles it for the host (runs on a worker thread).
 fn compile_kernel(
     isas: KernelIsas<'_>,
     function: &ir::Function,
-    params: &[ir::Param],
-    features: Features,
-    frontend: TargetFrontendConfig,
-    signature: &Signature,
+    lowering: Lowering<'_>,
     id: FuncId,
 ) -> Result<CompiledKernel, JitError> {
     let started = Instant::now();
     let mut ctx = cranelift_codegen::Context::new();
-    ctx.func.signature = signature.clone();
-    clif::translate_function(function, params, features, frontend, &mut ctx.func).map_err(|e| {
-        JitError::Lowering {
-            function: function.name.clone(),
-            message: e.message,
-        }
+    ctx.func.signature = lowering.signature.clone();
+    let helpers = clif::translate_function_outlined(
+        function,
+        lowering.params,
+        lowering.features,
+        lowering.frontend,
+        lowering.helpers,
+        Some(lowering.inline_math),
+        &mut ctx.func,
+    )
+    .map_err(|e| JitError::Lowering {
+        function: function.name.clone(),
+        message: e.message,
     })?;
+    let mut compiled = compile_lowered(isas, ctx, id, started)
+        .map_err(|message| codegen_error(function, &message))?;
+    compiled.helpers = helpers;
+    Ok(compiled)
+}
+
+/// Compiles the math helper `helper` (on the calling thread).
+fn compile_helper(
+    isa: &dyn TargetIsa,
+    helper: clif::MathHelper,
+    features: Features,
+    id: FuncId,
+) -> Result<CompiledKernel, JitError> {
+    let started = Instant::now();
+    let failed = |message: String| JitError::Codegen {
+        function: helper.symbol().into(),
+        message,
+    };
+    let mut ctx = cranelift_codegen::Context::new();
+    ctx.func.signature = helper.signature(isa.default_call_conv());
+    clif::translate_helper(helper, features, isa.frontend_config(), &mut ctx.func)
+        .map_err(|e| failed(e.message))?;
+    let isas = KernelIsas {
+        default: isa,
+        large: isa,
+    };
+    compile_lowered(isas, ctx, id, started).map_err(failed)
+}
+
+/// Cranelift code generation of a lowered function.
+fn compile_lowered(
+    isas: KernelIsas<'_>,
+    mut ctx: cranelift_codegen::Context,
+    id: FuncId,
+    started: Instant,
+) -> Result<CompiledKernel, String> {
     let large = ctx.func.dfg.num_insts() > LARGE_KERNEL_INSTRUCTIONS;
     let isa = if large { isas.large } else { isas.default };
     let alignment = ctx
         .compile(isa, &mut ControlPlane::default())
-        .map_err(|e| codegen_error(function, &format!("{:?}", e.inner)))?
+        .map_err(|e| format!("{:?}", e.inner))?
         .buffer
         .alignment;
     let Some(code) = ctx.compiled_code() else {
-        return Err(codegen_error(function, &"no code after compiling"));
+        return Err("no code after compiling".into());
     };
     let frame_bytes = code
         .buffer
@@ -269,6 +331,7 @@ fn compile_kernel(
         elapsed: started.elapsed(),
         large,
         frame_bytes,
+        helpers: Vec::new(),
     })
 }
 
@@ -374,8 +437,31 @@ impl JitShader {
             x86_truncate: isa.name() == "x64",
         };
         let frontend = isa.frontend_config();
-        let signature = clif::kernel_signature(isa.default_call_conv());
+        let call_conv = isa.default_call_conv();
+        let signature = clif::kernel_signature(call_conv);
         let mut jit = JITModule::new(JITBuilder::with_isa(isa, default_libcall_names()));
+        // Every helper is declared (which costs nothing); only those a
+        // kernel calls are compiled and defined below.
+        let mut helper_ids = Vec::with_capacity(clif::MathHelper::ALL.len());
+        for helper in clif::MathHelper::ALL {
+            let id = jit
+                .declare_function(
+                    helper.symbol(),
+                    Linkage::Local,
+                    &helper.signature(call_conv),
+                )
+                .map_err(|e| JitError::Codegen {
+                    function: helper.symbol().into(),
+                    message: e.to_string(),
+                })?;
+            helper_ids.push((helper, id));
+        }
+        let helpers = clif::MathHelpers::new(call_conv, |helper| {
+            helper_ids
+                .iter()
+                .find(|&&(h, _)| h == helper)
+                .map_or(u32::MAX, |&(_, id)| id.as_u32())
+        });
         let mut entries: Vec<(FuncId, usize, usize)> = Vec::new();
         let mut kernels = [None; 3];
         let mut times = CompileTimes::default();
@@ -403,15 +489,19 @@ impl JitShader {
             default: jit.isa(),
             large: &*large_isa,
         };
+        let lowering = Lowering {
+            params: &module.params,
+            features,
+            frontend,
+            signature: &signature,
+            helpers: &helpers,
+            inline_math: options.inline_math,
+        };
         let compiled: Vec<Result<CompiledKernel, JitError>> = std::thread::scope(|scope| {
             let handles: Vec<_> = jobs
                 .iter()
                 .map(|&(_, function, id)| {
-                    let signature = &signature;
-                    let params = &module.params;
-                    scope.spawn(move || {
-                        compile_kernel(isas, function, params, features, frontend, signature, id)
-                    })
+                    scope.spawn(move || compile_kernel(isas, function, lowering, id))
                 })
                 .collect();
             handles
@@ -424,8 +514,14 @@ impl JitShader {
                 })
                 .collect()
         });
+        let mut called = Vec::new();
         for ((entry, function, id), kernel) in jobs.into_iter().zip(compiled) {
             let kernel = kernel?;
+            for helper in &kernel.helpers {
+                if !called.contains(helper) {
+                    called.push(*helper);
+                }
+            }
             jit.define_function_bytes(id, kernel.alignment, &kernel.bytes, &kernel.relocs)
                 .map_err(|e| codegen_error(function, &format!("{e:?}")))?;
             kernels[entry.index()] = Some(entries.len());
@@ -437,6 +533,18 @@ impl JitShader {
                 Entry::Albedo => times.albedo = Some(kernel.elapsed),
             }
         }
+        for (helper, id) in helper_ids {
+            if !called.contains(&helper) {
+                continue;
+            }
+            let code = compile_helper(jit.isa(), helper, features, id)?;
+            jit.define_function_bytes(id, code.alignment, &code.bytes, &code.relocs)
+                .map_err(|e| JitError::Codegen {
+                    function: helper.symbol().into(),
+                    message: format!("{e:?}"),
+                })?;
+        }
+        times.math_helpers = called.len();
         jit.finalize_definitions().map_err(|e| JitError::Codegen {
             function: "(finalize)".into(),
             message: e.to_string(),

@@ -45,6 +45,9 @@ pub(super) struct Emit<'a> {
     /// Branches this kernel may still spend on code placement and cold
     /// paths ([`Emit::take_optional_branch`]).
     optional_branches_left: u32,
+    /// Set when this kernel calls its transcendentals out of line
+    /// (`outline.rs`).
+    pub(super) outlined: Option<super::outline::OutlinedMath>,
 }
 
 /// How many optional branch structures (order anchors, the cold wide
@@ -65,6 +68,7 @@ impl<'a> Emit<'a> {
             const_anchor: None,
             opaque_zero: None,
             optional_branches_left: OPTIONAL_BRANCH_BUDGET,
+            outlined: None,
         }
     }
 

@@ -282,7 +282,7 @@ impl Emit<'_> {
     /// `(cos a, sin a)`). Both minimax polynomials (Cephes `sinf`/`cosf`)
     /// run in f32 on |r| ≤ π/4; the quadrant `k mod 4` then swaps and signs
     /// them. Measured error ≤ 2 ulp (`runtime/tests/jit_accuracy.rs`).
-    fn sin_cos_pair_fast(&mut self, x: Value, bounded: bool) -> (Value, Value) {
+    pub(super) fn sin_cos_pair_fast(&mut self, x: Value, bounded: bool) -> (Value, Value) {
         let (r, k) = self.reduce_for_sin_cos(x, bounded);
         let z = self.mul(r, r);
         let ps = self.poly(z, &SIN_COEFFS);
@@ -326,7 +326,7 @@ impl Emit<'_> {
     /// sin: `x = m·π + r`, `sin(x) = (-1)^m sin(r)`; cos: `x = (2m+1)·π/2 + r`,
     /// `cos(x) = (-1)^(m+1) sin(r)`; |r| ≤ π/2. The reduction is exact for
     /// |x| < 2^32 (π/2 in 20-bit pieces).
-    fn sin_or_cos_precise(&mut self, x: Value, cos: bool) -> Value {
+    pub(super) fn sin_or_cos_precise(&mut self, x: Value, cos: bool) -> Value {
         self.order_anchor(x);
         // Beyond 2^32 the reduction is no longer exact; clamping keeps the
         // reduced argument small so results stay in [-1, 1] (NaN stays NaN,
@@ -391,7 +391,7 @@ impl Emit<'_> {
     /// 33 bits, so `n·piece` stays exact), |r| ≤ π/4, Taylor polynomials of
     /// sin and cos in f64 (truncation below 1e-15 relative), then the
     /// quadrant `n mod 4` picks and signs them.
-    fn sin_cos_pair_precise(&mut self, x: Value) -> (Value, Value) {
+    pub(super) fn sin_cos_pair_precise(&mut self, x: Value) -> (Value, Value) {
         self.order_anchor(x);
         let x_in = x;
         let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
@@ -443,33 +443,6 @@ impl Emit<'_> {
         (sin, cos)
     }
 
-    /// `(sin(x), cos(x))`: the fast f32 kernels or the precise f64 ones,
-    /// as [`super::Features::fast_math`] says.
-    /// `bounded`: |x| ≤ 131072 is proven for every non-NaN lane.
-    pub(super) fn sin_cos_pair(&mut self, x: Value, bounded: bool) -> (Value, Value) {
-        if self.features.fast_math {
-            self.sin_cos_pair_fast(x, bounded)
-        } else {
-            self.sin_cos_pair_precise(x)
-        }
-    }
-
-    pub(super) fn sin(&mut self, x: Value, bounded: bool) -> Value {
-        if self.features.fast_math {
-            self.sin_cos_pair_fast(x, bounded).0
-        } else {
-            self.sin_or_cos_precise(x, false)
-        }
-    }
-
-    pub(super) fn cos(&mut self, x: Value, bounded: bool) -> Value {
-        if self.features.fast_math {
-            self.sin_cos_pair_fast(x, bounded).1
-        } else {
-            self.sin_or_cos_precise(x, true)
-        }
-    }
-
     /// The shared asin kernel: for |x| ≤ 0.5 `asin(x)`; above, the half-angle
     /// form on `s = sqrt((1-|x|)/2)`. Returns `(y, big)` where `y = asin(xx)`
     /// of the chosen argument and `big` marks the half-angle lanes.
@@ -489,7 +462,7 @@ impl Emit<'_> {
         (y, big)
     }
 
-    pub(super) fn asin(&mut self, x: Value) -> Value {
+    pub(super) fn asin_inline(&mut self, x: Value) -> Value {
         let a = self.fabs(x);
         let (y, big) = self.asin_parts(x, a);
         let twice = self.add(y, y);
@@ -500,7 +473,7 @@ impl Emit<'_> {
         self.b.ins().bor(r, sign)
     }
 
-    pub(super) fn acos(&mut self, x: Value) -> Value {
+    pub(super) fn acos_inline(&mut self, x: Value) -> Value {
         let (y, big) = self.asin_parts(x, x);
         // |x| > 0.5: acos = 2·asin(s), mirrored for negative x.
         let twice = self.add(y, y);
@@ -537,7 +510,7 @@ impl Emit<'_> {
         self.add(y0, y)
     }
 
-    pub(super) fn atan(&mut self, x: Value) -> Value {
+    pub(super) fn atan_inline(&mut self, x: Value) -> Value {
         let a = self.fabs(x);
         let y = self.atan_nonneg(a);
         let sign = self.sign_of(x);
@@ -545,7 +518,7 @@ impl Emit<'_> {
     }
 
     /// `atan2(y, x)` with C semantics for zeros, infinities and NaN.
-    pub(super) fn atan2(&mut self, y: Value, x: Value) -> Value {
+    pub(super) fn atan2_inline(&mut self, y: Value, x: Value) -> Value {
         let ax = self.fabs(x);
         let ay = self.fabs(y);
         let swap = self.fcmp(FloatCC::GreaterThan, ay, ax);
@@ -656,7 +629,7 @@ impl Emit<'_> {
 
     /// e^x, correctly rounded in all but a vanishing fraction of cases (like
     /// glibc's expf): 2^(x·log2 e) with the product in f64.
-    pub(super) fn exp(&mut self, x: Value) -> Value {
+    pub(super) fn exp_inline(&mut self, x: Value) -> Value {
         if self.features.fast_math {
             return self.exp_fast(x);
         }
@@ -671,7 +644,7 @@ impl Emit<'_> {
     }
 
     /// 2^x, correctly rounded in all but a vanishing fraction of cases.
-    pub(super) fn exp2(&mut self, x: Value) -> Value {
+    pub(super) fn exp2_inline(&mut self, x: Value) -> Value {
         let xc = self.clamp_keep_nan(x, -160.0, 140.0);
         let r = self.wide_map(xc, |e, xd| e.exp2_wide(xd));
         let nan = self.is_nan(x);
@@ -745,7 +718,7 @@ impl Emit<'_> {
 
     /// ln x = e·ln 2 + ln m in f64, rounded once (like glibc's logf,
     /// correctly rounded in all but a vanishing fraction of cases).
-    pub(super) fn log(&mut self, x: Value) -> Value {
+    pub(super) fn log_inline(&mut self, x: Value) -> Value {
         let (es, ms) = self.frexp_wide(x);
         let mut halves = [x; 2];
         for ((slot, e), m) in halves.iter_mut().zip(es).zip(ms) {
@@ -758,7 +731,7 @@ impl Emit<'_> {
     }
 
     /// log2 x = e + ln m · log2 e in f64, rounded once (exact for powers of two).
-    pub(super) fn log2(&mut self, x: Value) -> Value {
+    pub(super) fn log2_inline(&mut self, x: Value) -> Value {
         let (es, ms) = self.frexp_wide(x);
         let mut halves = [x; 2];
         for ((slot, e), m) in halves.iter_mut().zip(es).zip(ms) {
@@ -804,7 +777,7 @@ impl Emit<'_> {
 
     /// C99 `pow` (Rust `f32::powf`): `2^(y·log2|x|)` entirely in f64 and
     /// rounded once, then the special cases patched in.
-    pub(super) fn pow(&mut self, x: Value, y: Value) -> Value {
+    pub(super) fn pow_inline(&mut self, x: Value, y: Value) -> Value {
         let ax = self.fabs(x);
         let (es, ms) = self.frexp_wide(ax);
         let ys = [self.promote_half(y, false), self.promote_half(y, true)];
@@ -894,7 +867,7 @@ impl Emit<'_> {
         (e, scale)
     }
 
-    pub(super) fn sinh(&mut self, x: Value) -> Value {
+    pub(super) fn sinh_inline(&mut self, x: Value) -> Value {
         let a = self.fabs(x);
         let small = self.fcmp_k(FloatCC::LessThan, a, 1.0);
         let z = self.mul(x, x);
@@ -912,14 +885,14 @@ impl Emit<'_> {
         self.sel(small, s_small, s_large)
     }
 
-    pub(super) fn cosh(&mut self, x: Value) -> Value {
+    pub(super) fn cosh_inline(&mut self, x: Value) -> Value {
         let (e, scale) = self.half_exp_abs(x);
         let half = self.f(0.5);
         let inv = self.div(half, e);
         self.madd(e, scale, inv)
     }
 
-    pub(super) fn tanh(&mut self, x: Value) -> Value {
+    pub(super) fn tanh_inline(&mut self, x: Value) -> Value {
         let a = self.fabs(x);
         let small = self.fcmp_k(FloatCC::LessThan, a, 0.625);
         let z = self.mul(x, x);

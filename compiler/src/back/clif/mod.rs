@@ -17,6 +17,7 @@
 
 mod emit;
 mod math;
+mod outline;
 mod range;
 mod translate;
 mod uniform;
@@ -29,6 +30,7 @@ use cranelift_codegen::isa::{CallConv, TargetFrontendConfig};
 
 use crate::{ir, proc};
 
+pub use outline::{MATH_INLINE_INSTRUCTIONS, MathHelper, MathHelpers, translate_helper};
 pub use translate::FunctionTranslator;
 
 /// Lanes processed per kernel iteration (the `n` passed to a kernel must be a
@@ -109,6 +111,35 @@ pub fn translate_function(
     frontend: TargetFrontendConfig,
     target: &mut clif::Function,
 ) -> Result<(), ClifError> {
+    translate(function, params, features, frontend, None, target).map(|_| ())
+}
+
+/// [`translate_function`] for kernels of any size: once the kernel has
+/// spent [`MATH_INLINE_INSTRUCTIONS`] (or `inline_budget`, when given) on
+/// inline transcendentals, the rest are calls to `helpers` (see
+/// `outline.rs`). Returns the helpers it calls, in order of first use; the
+/// caller defines them ([`translate_helper`]).
+pub fn translate_function_outlined(
+    function: &ir::Function,
+    params: &[ir::Param],
+    features: Features,
+    frontend: TargetFrontendConfig,
+    helpers: &MathHelpers,
+    inline_budget: Option<usize>,
+    target: &mut clif::Function,
+) -> Result<Vec<MathHelper>, ClifError> {
+    let outline = (helpers, inline_budget.unwrap_or(MATH_INLINE_INSTRUCTIONS));
+    translate(function, params, features, frontend, Some(outline), target)
+}
+
+fn translate(
+    function: &ir::Function,
+    params: &[ir::Param],
+    features: Features,
+    frontend: TargetFrontendConfig,
+    outline: Option<(&MathHelpers, usize)>,
+    target: &mut clif::Function,
+) -> Result<Vec<MathHelper>, ClifError> {
     // The lowering trusts the IR's structural rules; check them first so bad
     // IR is a typed error rather than a Cranelift verifier failure.
     crate::valid::validate_function(function)
@@ -120,7 +151,11 @@ pub fn translate_function(
     }
     let mut ctx = cranelift_frontend::FunctionBuilderContext::new();
     let builder = cranelift_frontend::FunctionBuilder::new(target, &mut ctx);
-    FunctionTranslator::new(builder, &function, params, features)?.translate(frontend)
+    let mut translator = FunctionTranslator::new(builder, &function, params, features)?;
+    if let Some((helpers, inline_budget)) = outline {
+        translator.outline_math(helpers.clone(), inline_budget);
+    }
+    translator.translate(frontend)
 }
 
 /// The form of `function` this back end lowers: short constant-trip loops

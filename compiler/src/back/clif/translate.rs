@@ -24,6 +24,7 @@ use cranelift_codegen::isa::TargetFrontendConfig;
 use cranelift_frontend::{FunctionBuilder, Variable};
 
 use super::emit::{Emit, F32X4, I32X4};
+use super::outline::{MathHelper, MathHelpers, OutlinedMath};
 use super::range::Ranges;
 use super::uniform::Uniformity;
 use super::{ClifError, Features, math};
@@ -121,8 +122,18 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         })
     }
 
-    /// Emits the whole kernel and finalizes the builder.
-    pub fn translate(mut self, frontend: TargetFrontendConfig) -> Result<(), ClifError> {
+    /// Lets the kernel call `helpers` once it has spent `inline_budget`
+    /// instructions on inline transcendentals (see `outline.rs`).
+    pub fn outline_math(&mut self, helpers: MathHelpers, inline_budget: usize) {
+        self.e.outlined = Some(OutlinedMath::new(helpers, inline_budget));
+    }
+
+    /// Emits the whole kernel and finalizes the builder. Returns the math
+    /// helpers it calls (none unless [`Self::outline_math`] was called).
+    pub fn translate(
+        mut self,
+        frontend: TargetFrontendConfig,
+    ) -> Result<Vec<MathHelper>, ClifError> {
         let function = self.function;
         let width = function.ret_ty.width();
         let entry = self.e.b.create_block();
@@ -208,8 +219,13 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         self.e.b.switch_to_block(exit);
         self.e.b.seal_block(exit);
         self.e.b.ins().return_(&[]);
+        let used = self
+            .e
+            .outlined
+            .as_ref()
+            .map_or_else(Vec::new, |outlined| outlined.used().to_vec());
         self.e.b.finalize(frontend);
-        Ok(())
+        Ok(used)
     }
 
     /// Loads and splats every param the function reads.
