@@ -318,9 +318,23 @@ fn parse_point(text: &str) -> Result<(f32, f32), Failure> {
         ))
     };
     let (u, v) = text.split_once(',').ok_or_else(bad)?;
-    let u: f32 = u.trim().parse().map_err(|_| bad())?;
-    let v: f32 = v.trim().parse().map_err(|_| bad())?;
-    Ok((u, v))
+    let coordinate = |part: &str| -> Result<f32, Failure> {
+        let part = part.trim();
+        let x: f32 = part.parse().map_err(|_| bad())?;
+        // `inf` is a point one may mean; `1e40` rounding to it is a typo.
+        let spelled_infinite = part
+            .trim_start_matches(['+', '-'])
+            .to_ascii_lowercase()
+            .starts_with("inf");
+        if x.is_infinite() && !spelled_infinite {
+            return Err(Failure(format!(
+                "error: `--at {text}`: `{part}` is beyond the f32 range (±3.4028235e38); \
+                 write inf for an infinite coordinate"
+            )));
+        }
+        Ok(x)
+    };
+    Ok((coordinate(u)?, coordinate(v)?))
 }
 
 fn param_values(compiled: &Compiled, assignments: &[String]) -> Result<ParamValues, Failure> {

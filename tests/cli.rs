@@ -221,6 +221,23 @@ fn missing_files_and_bad_points_are_user_errors() {
     let o = wrinkle(&["eval", "-", "--at", "0.5"], Some(PRODUCT));
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("expected U,V"));
+    // A finite coordinate past f32's range is refused; a spelled-out
+    // infinity is a point like any other.
+    let o = wrinkle(&["eval", "-", "--at", "1e40,0.5"], Some(PRODUCT));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("beyond the f32 range"),
+        "{}",
+        stderr(&o)
+    );
+    let o = wrinkle(&["eval", "-", "--at", "0.5,-1e39"], Some(PRODUCT));
+    assert_eq!(o.status.code(), Some(1));
+    let o = wrinkle(
+        &["eval", "-", "--at", "-inf,0.5", "--backend", "interp"],
+        Some(PRODUCT),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), "-inf 0.5 -inf 0.5 -inf\n");
     // A malformed command line is an error like any other: status 1, not
     // clap's 2; asking for help is not an error.
     for args in [

@@ -295,11 +295,16 @@ fn kernels_with_frames_larger_than_the_callers_stack_run() {
     );
     let shader = wrinkle_compiler::compile(&source, "frames.bump")
         .unwrap_or_else(|e| panic!("{}", e.render()));
-    let jit =
-        JitShader::compile_entries(&shader.module, JitOptions::FAST, &[Entry::HeightGrad]).unwrap();
+    // All math inline, as in the programs that crashed: calling it out of
+    // line (the default past 20,000 instructions of it) spills less.
+    let options = JitOptions {
+        inline_math: usize::MAX,
+        ..JitOptions::FAST
+    };
+    let jit = JitShader::compile_entries(&shader.module, options, &[Entry::HeightGrad]).unwrap();
     let frame = jit.stack_frame_bytes(Entry::HeightGrad).unwrap();
     const SMALL_STACK: usize = 192 * 1024;
-    assert!(frame > SMALL_STACK, "the frame is only {frame} bytes");
+    assert!(frame > 256 * 1024, "the frame is only {frame} bytes");
     let params = shader.default_params();
     let check = |u: f32, v: f32, got: [f32; 3]| {
         let want = shader.eval_grad(&params, u, v).unwrap();

@@ -64,7 +64,7 @@
 //! they can be reviewed side by side; small emitters on the builder do the
 //! bookkeeping.
 
-use std::collections::HashMap;
+use foldhash::{HashMap, HashMapExt};
 use std::f32::consts::LN_2;
 use std::fmt;
 

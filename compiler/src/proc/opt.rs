@@ -36,7 +36,8 @@
 //!
 //! Rounds repeat while the arena shrinks.
 
-use std::collections::HashMap;
+use foldhash::HashMap;
+use foldhash::HashMapExt;
 use std::fmt;
 
 use crate::interp::{self, Value};

@@ -10,7 +10,9 @@
 //! values, an `int` an `i32x4`, a `bool` an `i32x4` lane mask (all ones or
 //! zero). Control flow whose condition differs between lanes is predicated
 //! (see `translate.rs`); transcendental functions are inline polynomials
-//! (see `math.rs`), so the kernel never calls out.
+//! (see `math.rs`), so the kernel never calls out, except that a kernel
+//! past its inline-math budget calls the same polynomials as one helper
+//! function per builtin (`outline.rs`).
 //!
 //! This module only builds Cranelift IR; compiling and running it is the
 //! runtime's job (`wrinkle_runtime::jit`).

@@ -33,7 +33,7 @@ use crate::ir::{
     UnaryOp,
 };
 use crate::numeric;
-use std::collections::{HashMap, HashSet};
+use foldhash::{HashMap, HashMapExt, HashSet, HashSetExt};
 
 /// The SIMD components of one language value (1 to 4 vectors).
 type Comps = Vec<Value>;
