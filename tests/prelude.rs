@@ -851,6 +851,63 @@ fn fractals_stay_finite_and_in_range_at_any_octave_count() {
     }
 }
 
+/// The lattice noises give a finite value in their range, and a finite
+/// gradient, at every finite point, up to the largest f32 (simplex was NaN
+/// where `x + y` overflowed), on the interpreter and both JIT flavours; a
+/// NaN point stays NaN.
+#[test]
+fn noises_stay_finite_and_in_range_at_any_finite_point() {
+    use wrinkle_runtime::jit::{JitOptions, JitShader};
+    let points: [(f32, f32); 7] = [
+        (0.3, 0.7),
+        (1e20, 1e20),
+        (-3e35, 1e20),
+        (1.7e38, 1.7e38),
+        (3.4e38, 3.4e38),
+        (-3.4e38, 3.4e38),
+        (3.4e38, -1.0),
+    ];
+    let calls = [
+        ("perlin(vec2(u, v))", -1.0, 1.0),
+        ("perlin(vec3(u, v, 0.5 * u))", -1.0, 1.0),
+        ("simplex(vec2(u, v))", -1.0, 1.0),
+        ("simplex(vec3(u, v, 0.5 * u))", -1.0, 1.0),
+        ("simplex(vec3(u, v, v))", -1.0, 1.0),
+        ("value_noise(vec2(u, v))", -1.0, 1.0),
+        ("value_noise(vec3(u, v, 0.5 * u))", -1.0, 1.0),
+    ];
+    for (call, lo, hi) in calls {
+        let src = format!("fn height(u: float, v: float) -> float {{ return {call}; }}\n");
+        let c = build(&src);
+        let jits = [
+            JitShader::compile(&c.module).unwrap(),
+            JitShader::compile_with(&c.module, JitOptions::FAST).unwrap(),
+        ];
+        let mut e = Eval::new(&c, &[]);
+        for (u, v) in points {
+            let got = e.grad(u, v);
+            let at = format!("{call} at ({u}, {v})");
+            assert!(
+                got.iter().all(|x| x.is_finite()) && (lo..=hi).contains(&got[0]),
+                "{at}: {got:?}"
+            );
+            for jit in &jits {
+                let (mut f, mut du, mut dv) = ([0.0], [0.0], [0.0]);
+                jit.eval_grad(&e.params, &[u], &[v], &mut f, &mut du, &mut dv)
+                    .unwrap();
+                for (x, want) in [f[0], du[0], dv[0]].into_iter().zip(got) {
+                    assert!(
+                        (x - want).abs() <= 1e-5 * want.abs().max(1.0),
+                        "{at}: the JIT gives {:?}, the interpreter {got:?}",
+                        [f[0], du[0], dv[0]]
+                    );
+                }
+            }
+        }
+        assert!(e.grad(f32::NAN, 0.5)[0].is_nan(), "{call} of NaN");
+    }
+}
+
 /// ridged and turbulence are C0 (creases where an octave crosses 0): AD
 /// matches FD at every grid point whose stencil crosses no octave's zero
 /// (every octave keeps its sign at all eight stencil points), and is finite
