@@ -826,27 +826,38 @@ fn fractals_stay_finite_and_in_range_at_any_octave_count() {
             for n in [64, 125, 126, 127, 200, 1024, 5000] {
                 let mut e = Eval::new(&c, &[format!("N={n}")]);
                 for (u, v) in points {
-                    let got = e.grad(u, v);
                     let at = format!("{call} ({dim:?}), N = {n}, at ({u}, {v})");
-                    assert!(
-                        got.iter().all(|x| x.is_finite()) && (lo..=hi).contains(&got[0]),
-                        "{at}: {got:?}"
-                    );
-                    for jit in &jits {
-                        let (mut f, mut du, mut dv) = ([0.0], [0.0], [0.0]);
-                        jit.eval_grad(&e.params, &[u], &[v], &mut f, &mut du, &mut dv)
-                            .unwrap();
-                        for (x, want) in [f[0], du[0], dv[0]].into_iter().zip(got) {
-                            let tolerance = 1e-5 * want.abs().max(1.0);
-                            assert!(
-                                (x - want).abs() <= tolerance,
-                                "{at}: the JIT gives {:?}, the interpreter {got:?}",
-                                [f[0], du[0], dv[0]]
-                            );
-                        }
-                    }
+                    assert_finite_in_range_everywhere(&mut e, &jits, (u, v), (lo, hi), &at);
                 }
             }
+        }
+    }
+}
+
+/// At `(u, v)`: the interpreter's (F, F_u, F_v) is finite with F in
+/// `range`, and every JIT agrees with it to 1e-5 of max(1, |value|).
+fn assert_finite_in_range_everywhere(
+    e: &mut Eval,
+    jits: &[wrinkle_runtime::jit::JitShader],
+    (u, v): (f32, f32),
+    (lo, hi): (f32, f32),
+    at: &str,
+) {
+    let got = e.grad(u, v);
+    assert!(
+        got.iter().all(|x| x.is_finite()) && (lo..=hi).contains(&got[0]),
+        "{at}: {got:?}"
+    );
+    for jit in jits {
+        let (mut f, mut du, mut dv) = ([0.0], [0.0], [0.0]);
+        jit.eval_grad(&e.params, &[u], &[v], &mut f, &mut du, &mut dv)
+            .unwrap();
+        for (x, want) in [f[0], du[0], dv[0]].into_iter().zip(got) {
+            assert!(
+                (x - want).abs() <= 1e-5 * want.abs().max(1.0),
+                "{at}: the JIT gives {:?}, the interpreter {got:?}",
+                [f[0], du[0], dv[0]]
+            );
         }
     }
 }
@@ -885,24 +896,8 @@ fn noises_stay_finite_and_in_range_at_any_finite_point() {
         ];
         let mut e = Eval::new(&c, &[]);
         for (u, v) in points {
-            let got = e.grad(u, v);
             let at = format!("{call} at ({u}, {v})");
-            assert!(
-                got.iter().all(|x| x.is_finite()) && (lo..=hi).contains(&got[0]),
-                "{at}: {got:?}"
-            );
-            for jit in &jits {
-                let (mut f, mut du, mut dv) = ([0.0], [0.0], [0.0]);
-                jit.eval_grad(&e.params, &[u], &[v], &mut f, &mut du, &mut dv)
-                    .unwrap();
-                for (x, want) in [f[0], du[0], dv[0]].into_iter().zip(got) {
-                    assert!(
-                        (x - want).abs() <= 1e-5 * want.abs().max(1.0),
-                        "{at}: the JIT gives {:?}, the interpreter {got:?}",
-                        [f[0], du[0], dv[0]]
-                    );
-                }
-            }
+            assert_finite_in_range_everywhere(&mut e, &jits, (u, v), (lo, hi), &at);
         }
         assert!(e.grad(f32::NAN, 0.5)[0].is_nan(), "{call} of NaN");
     }
