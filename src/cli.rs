@@ -111,7 +111,7 @@ enum Command {
 }
 
 /// A user-facing failure: the message is printed as is, exit status 1.
-pub struct Failure(String);
+pub struct Failure(pub(crate) String);
 
 impl From<String> for Failure {
     fn from(s: String) -> Self {
@@ -441,7 +441,7 @@ pub(crate) fn write_stderr(text: &str) {
     let _ = stderr.flush();
 }
 
-fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
+pub(crate) fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
     let mut stdout = std::io::stdout().lock();
     stdout
         .write_all(bytes)

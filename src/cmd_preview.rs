@@ -1,8 +1,8 @@
 //! `wrinkle preview` and `wrinkle watch`: argument parsing, progress bars
 //! and output handling around `wrinkle_runtime::render::preview`.
 
-use crate::cli::write_stderr;
-use std::io::{IsTerminal, Write};
+use crate::cli::{write_stderr, write_stdout};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -319,11 +319,7 @@ pub fn run(args: &PreviewArgs) -> Result<(), String> {
     let png = preview::encode_png(&result.image).map_err(|e| e.to_string())?;
     let encode = t.elapsed();
     if output == Path::new("-") {
-        let mut stdout = std::io::stdout().lock();
-        stdout
-            .write_all(&png)
-            .and_then(|()| stdout.flush())
-            .map_err(|e| format!("error: cannot write output: {e}"))?;
+        write_stdout(&png).map_err(|failure| failure.0)?;
     } else {
         preview::write_atomically(&output, &png).map_err(|e| e.to_string())?;
     }
