@@ -9,7 +9,7 @@
 mod wgsl_support;
 
 use wgsl_support::gpu::{
-    Bound, PROBE_DPDU, PROBE_DPDV, PROBE_N, Resource, close, dispatch, floats, gpu, run_probe,
+    Bound, Gpu, PROBE_DPDU, PROBE_DPDV, PROBE_N, Resource, close, dispatch, floats, gpu, run_probe,
 };
 use wgsl_support::programs::{
     WavesParams, blinn_reference, semantic_probes, waves_albedo_reference, waves_module,
@@ -289,10 +289,66 @@ fn logarithms_are_accurate_on_the_gpu() {
         f32::MAX,
     ]);
     let specials = [0.0f32, -0.0, -1.0, f32::INFINITY];
-    let points: Vec<[f32; 2]> = xs.iter().chain(&specials).map(|&x| [x, x]).collect();
+    let exact = |x: f64| [x.ln(), x.log2(), x.ln(), x.log2()];
+    assert_accurate_on_the_gpu(&gpu, &module, "log/log2", &xs, &specials, exact, 2.0);
+}
+
+/// `sinh` and `tanh` are within a few ulps of the exact value everywhere,
+/// near 0 too, where the targets' builtins (inherited from `exp`) cancel:
+/// lavapipe's `tanh(-0.0109)` was ~1e-5 off relatively, which a floored
+/// modulo amplified past SPEC's tolerance (differential run, seed 4242).
+#[test]
+fn hyperbolic_functions_are_accurate_on_the_gpu() {
+    let Some(gpu) = gpu("hyperbolic_functions_are_accurate_on_the_gpu") else {
+        return;
+    };
+    let source = "fn height(u: float, v: float) -> float { return tanh(u); }\n\
+                  fn albedo(u: float, v: float) -> vec3 { return vec3(sinh(u), tanh(vec2(v, u)).x, sinh(vec3(v)).z); }\n";
+    let module = wrinkle_compiler::compile(source, "hyperbolic.bump")
+        .unwrap()
+        .module;
+    let mut xs: Vec<f32> = Vec::new();
+    for k in -3000..=3000 {
+        xs.push(k as f32 * 1e-3);
+    }
+    for k in 0..1000 {
+        // Log-uniform over [2^-100, 2^3], both signs.
+        let x = 2f32.powf(-100.0 + 103.0 * k as f32 / 999.0);
+        xs.extend([x, -x]);
+    }
+    xs.extend([
+        0.625,
+        -0.625,
+        1.0,
+        -1.0,
+        0.0109159,
+        -0.010_915_996,
+        9.0,
+        -20.0,
+        80.0,
+    ]);
+    let specials = [0.0f32, -0.0];
+    let exact = |x: f64| [x.tanh(), x.sinh(), x.tanh(), x.sinh()];
+    assert_accurate_on_the_gpu(&gpu, &module, "sinh/tanh", &xs, &specials, exact, 4.0);
+}
+
+/// Runs `module` at `(x, x)` for every x of `xs` and `specials` and checks
+/// its height and albedo (four values per point) against `exact`: within
+/// `max_ulps` of a finite value (in ulps of the value's own magnitude; a GPU
+/// need not keep the sign of a zero), the same infinity or NaN otherwise.
+fn assert_accurate_on_the_gpu(
+    gpu: &Gpu,
+    module: &wrinkle_compiler::ir::Module,
+    what: &str,
+    xs: &[f32],
+    specials: &[f32],
+    exact: impl Fn(f64) -> [f64; 4],
+    max_ulps: f64,
+) {
+    let points: Vec<[f32; 2]> = xs.iter().chain(specials).map(|&x| [x, x]).collect();
     let results = run_probe(
-        &gpu,
-        &module,
+        gpu,
+        module,
         &Options::default(),
         &ParamValues { values: Vec::new() },
         &points,
@@ -301,29 +357,33 @@ fn logarithms_are_accurate_on_the_gpu() {
     let mut failures = Vec::new();
     for (point, got) in points.iter().zip(&results) {
         let x = f64::from(point[0]);
-        let want = [x.ln(), x.log2(), x.ln(), x.log2()];
         let values = [got[0], got[4], got[5], got[6]];
-        for (g, w) in values.into_iter().zip(want) {
+        for (g, w) in values.into_iter().zip(exact(x)) {
             let ok = if w.is_finite() {
                 let ulp = f64::from(f32::EPSILON) * w.abs().max(f64::from(f32::MIN_POSITIVE));
                 let err = (f64::from(g) - w).abs() / ulp;
                 worst = worst.max(err);
-                err <= 2.0
+                err <= max_ulps
             } else {
                 (w.is_nan() && g.is_nan()) || f64::from(g) == w
             };
             if !ok {
-                failures.push(format!("log of {x:e}: GPU {g:e}, exact {w:e}"));
+                failures.push(format!("{what} of {x:e}: GPU {g:e}, exact {w:e}"));
             }
         }
     }
     eprintln!(
-        "GPU log/log2: worst {worst:.2} ulp over {} points",
+        "GPU {what}: worst {worst:.2} ulp over {} points",
         points.len()
     );
     assert!(
         failures.is_empty(),
         "{}",
-        failures[..failures.len().min(20)].join("\n")
+        failures
+            .iter()
+            .take(20)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
     );
 }

@@ -1,5 +1,6 @@
 //! Helper functions for the operations whose exact semantics take many
-//! expressions (polynomial trigonometry, C `pow`, floored integer division,
+//! expressions (polynomial trigonometry, logarithms and hyperbolic
+//! functions, C `pow`, floored integer division,
 //! saturating `int()`): one naga function per operation and operand width,
 //! made only when the program uses it, so the output stays readable
 //! (`wrinkle_sin(x)` instead of forty inlined expressions per call).
@@ -25,13 +26,15 @@ pub(super) enum Helper {
     Pow,
     Log,
     Log2,
+    Sinh,
+    Tanh,
     IntDiv,
     IntMod,
     FloatToInt,
 }
 
 impl Helper {
-    const ALL: [Helper; 13] = [
+    const ALL: [Helper; 15] = [
         Helper::Sin,
         Helper::Cos,
         Helper::Tan,
@@ -42,6 +45,8 @@ impl Helper {
         Helper::Pow,
         Helper::Log,
         Helper::Log2,
+        Helper::Sinh,
+        Helper::Tanh,
         Helper::IntDiv,
         Helper::IntMod,
         Helper::FloatToInt,
@@ -59,6 +64,8 @@ impl Helper {
             Helper::Pow => "pow",
             Helper::Log => "log",
             Helper::Log2 => "log_two",
+            Helper::Sinh => "sinh",
+            Helper::Tanh => "tanh",
             Helper::IntDiv => "div",
             Helper::IntMod => "mod",
             Helper::FloatToInt => "to_int",
@@ -85,6 +92,8 @@ impl Helper {
             Builtin::Pow => Helper::Pow,
             Builtin::Log => Helper::Log,
             Builtin::Log2 => Helper::Log2,
+            Builtin::Sinh => Helper::Sinh,
+            Builtin::Tanh => Helper::Tanh,
             _ => return None,
         })
     }
@@ -187,6 +196,8 @@ pub(super) fn build(
         Helper::Pow => b.pow(x, y, width),
         Helper::Log => b.log(x, width),
         Helper::Log2 => b.log2(x, width),
+        Helper::Sinh => b.sinh(x, width),
+        Helper::Tanh => b.tanh(x, width),
         Helper::IntDiv => b.int_div(x, y),
         Helper::IntMod => b.int_mod(x, y),
         Helper::FloatToInt => b.float_to_int(x),

@@ -158,6 +158,8 @@ impl Lowerer<'_, '_> {
             Helper::Pow => b.pow(x, y, width),
             Helper::Log => b.log(x, width),
             Helper::Log2 => b.log2(x, width),
+            Helper::Sinh => b.sinh(x, width),
+            Helper::Tanh => b.tanh(x, width),
             Helper::IntDiv => b.int_div(x, y),
             Helper::IntMod => b.int_mod(x, y),
             Helper::FloatToInt => b.float_to_int(x),
@@ -623,9 +625,7 @@ impl Lowerer<'_, '_> {
             Builtin::InverseSqrt => b.inverse_sqrt(x, width),
             Builtin::Exp => b.math1(MathFunction::Exp, x),
             Builtin::Exp2 => b.math1(MathFunction::Exp2, x),
-            Builtin::Sinh => b.math1(MathFunction::Sinh, x),
             Builtin::Cosh => b.math1(MathFunction::Cosh, x),
-            Builtin::Tanh => b.tanh(x, width),
             Builtin::Radians => b.radians(x, width),
             Builtin::Degrees => b.degrees(x, width),
             Builtin::Dot => b.dot(x, y, width),
@@ -648,7 +648,9 @@ impl Lowerer<'_, '_> {
             | Builtin::Atan2
             | Builtin::Pow
             | Builtin::Log
-            | Builtin::Log2 => {
+            | Builtin::Log2
+            | Builtin::Sinh
+            | Builtin::Tanh => {
                 return Err(WgslError::Internal {
                     message: format!("{} has a helper", builtin.name()),
                 });

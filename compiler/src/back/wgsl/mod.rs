@@ -40,9 +40,10 @@
 //! that no i32 overflow can occur. `sin cos tan asin acos atan atan2` are
 //! Cephes polynomials (`trig.rs`): WGSL only promises 2^-11 absolute and
 //! 4096 ulp for the builtins; `log log2` are Cephes polynomials too
-//! (`log.rs`): Vulkan bounds the builtins near 1 only absolutely.
-//! `exp exp2 sqrt sinh cosh` and the magnitude in `pow` use the target's
-//! builtins. The heavier operations are
+//! (`log.rs`): Vulkan bounds the builtins near 1 only absolutely; `sinh
+//! tanh` are Cephes polynomials near 0 (`hyperbolic.rs`), where the
+//! builtins cancel. `exp exp2 sqrt cosh`, `sinh tanh` away from 0 and the
+//! magnitude in `pow` use the target's builtins. The heavier operations are
 //! helper functions (`wrinkle_sin`, `wrinkle_vec3_pow`, `wrinkle_div`, …,
 //! prefixed like the exports). Drivers may fuse `a*b + c`, so results differ
 //! from the interpreter by rounding, amplified where a program is
@@ -60,6 +61,7 @@
 mod builder;
 mod check;
 mod helpers;
+mod hyperbolic;
 mod kernel;
 mod layout;
 mod log;

@@ -300,15 +300,6 @@ impl FnBuilder<'_> {
         self.select(is_one, one, finite_cases)
     }
 
-    /// `tanh`, with the argument clamped to ±10 (where f32 `tanh` is already
-    /// ±1) so targets that compute it from `exp` cannot overflow to NaN.
-    pub fn tanh(&mut self, x: Expr, width: usize) -> Expr {
-        let low = self.f32s(-10.0, width);
-        let high = self.f32s(10.0, width);
-        let clamped = self.clamp(x, low, high);
-        self.math1(MathFunction::Tanh, clamped)
-    }
-
     /// `inversesqrt(x) = 1 / sqrt(x)` (WGSL's `inverseSqrt` is approximate).
     pub fn inverse_sqrt(&mut self, x: Expr, width: usize) -> Expr {
         let one = self.f32s(1.0, width);
