@@ -102,9 +102,9 @@ fn shader(b: Builtin, options: JitOptions, paired: bool) -> JitShader {
 
 /// Runs a case and returns the worst error in ulps (after forgiving the
 /// absolute tolerance) and the worst absolute error, panicking with the
-/// worst point if over the bound. `sin`/`cos` (alone and paired) and `exp`
-/// run with the fast f32 kernels and the precise f64 ones (correctly
-/// rounded up to the kernels' own error).
+/// worst point if over the bound. `sin`/`cos` (alone and paired), `tan`
+/// and `exp` run with the fast f32 kernels and the precise f64 ones
+/// (correctly rounded up to the kernels' own error).
 fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
     let fast = JitOptions {
         allow_fma,
@@ -120,6 +120,8 @@ fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
     // exp's precise one.
     let (fast_case, precise_case) = match c.builtin {
         Builtin::Sin | Builtin::Cos => (*c, precise_trig(c)),
+        // tan has the precise kernel in both flavours.
+        Builtin::Tan => (precise_trig(c), precise_trig(c)),
         Builtin::Exp => (Case { ulps: 2.0, ..*c }, *c),
         _ => return run_one(c, precise, false),
     };
@@ -137,7 +139,8 @@ fn run(c: &Case, allow_fma: bool) -> (f64, f64) {
     worst
 }
 
-/// The precise kernels' bound for a `sin`/`cos` case: 0.5 ulp plus the f64
+/// The precise kernels' bound for a `sin`/`cos`/`tan` case (the case's own
+/// bound is the fast flavour's): 0.5 ulp plus the f64
 /// kernels' own error, with a tiny absolute slack near the zeros.
 fn precise_trig(c: &Case) -> Case {
     let abs = if c.hi <= 64.0 { 2f64.powi(-26) } else { 1.5e-7 };

@@ -1,7 +1,7 @@
 //! Inline vector transcendentals on `f32x4` (no libcalls, no per-lane code).
 //!
 //! Two flavours ([`super::Features::fast_math`]):
-//! - *precise* (the default): `sin cos exp exp2 log log2 pow` are computed
+//! - *precise* (the default): `sin cos tan exp exp2 log log2 pow` are computed
 //!   in `f64x2` halves and rounded once to f32, so they are correctly
 //!   rounded in all but a vanishing fraction of cases, as glibc's versions
 //!   are: noise gradients are `(cos a, sin a)`, and domain-warped noise or
@@ -11,10 +11,11 @@
 //!   step in three FMAs for |x| ≤ 131072 (a cold branch takes the exact f64
 //!   reduction beyond, and every group without FMA), then Cephes' f32
 //!   minimax polynomials; `exp` is the f32 kernel `sinh`/`cosh`/`tanh` use.
-//!   `exp2 log log2 pow` stay precise.
+//!   `tan exp2 log log2 pow` stay precise.
 //!
-//! In both, `sin` and `cos` of one operand share one reduction (`tan` is
-//! their quotient, so it inherits their exact reduction), and the
+//! In both, `sin` and `cos` of one operand share one reduction; `tan` is
+//! the f64 quotient of the precise `sin` and `cos` in both flavours, so it
+//! inherits their exact reduction; the
 //! rest (`asin acos atan atan2 sinh cosh tanh`) are the classic Cephes
 //! single-precision kernels (Moshier; coefficients are Cephes' published
 //! values in their shortest f32 form): Cody–Waite range reduction and a
@@ -25,8 +26,8 @@
 //! compare + select.
 //!
 //! Accuracy (measured against f64 by `runtime/tests/jit_accuracy.rs`): the
-//! f64-based functions ≤ 0.5 ulp; fast `exp` ≤ 1 ulp; fast `sin cos` ≤ 1.6
-//! ulp and `tan` ≤ 1.9 ulp for |x| < 2³². Beyond 2³² (where an f32 is a
+//! f64-based functions (`tan` included) ≤ 0.5 ulp; fast `exp` ≤ 1 ulp;
+//! fast `sin cos` ≤ 1.6 ulp for |x| < 2³². Beyond 2³² (where an f32 is a
 //! multiple of 512) the f64 reduction is no longer exact, so `sin`, `cos`
 //! and `tan` of such arguments are those of x clamped to ±2³²: finite and
 //! in range, but not libm's values. Exact reduction there (Payne–Hanek)
@@ -392,8 +393,34 @@ impl Emit<'_> {
     /// sin and cos in f64 (truncation below 1e-15 relative), then the
     /// quadrant `n mod 4` picks and signs them.
     pub(super) fn sin_cos_pair_precise(&mut self, x: Value) -> (Value, Value) {
+        let (sines, cosines) = self.sin_cos_halves_precise(x);
+        let inf = self.is_inf(x);
+        let sin = self.demote_pair(sines[0], sines[1]);
+        let sin = self.sel_k(inf, f32::NAN, sin);
+        let cos = self.demote_pair(cosines[0], cosines[1]);
+        let cos = self.sel_k(inf, f32::NAN, cos);
+        (sin, cos)
+    }
+
+    /// Precise `tan(x)`: the quotient of [`Self::sin_cos_halves_precise`]
+    /// taken in f64 and rounded once, so it is correctly rounded in all but
+    /// a vanishing fraction of cases (the quotient of the two rounded f32
+    /// values was up to ~1.5 ulp off, which a modulo amplified past SPEC's
+    /// tolerance in a differential run).
+    pub(super) fn tan_precise(&mut self, x: Value) -> Value {
+        let (sines, cosines) = self.sin_cos_halves_precise(x);
+        let lo = self.b.ins().fdiv(sines[0], cosines[0]);
+        let hi = self.b.ins().fdiv(sines[1], cosines[1]);
+        let tan = self.demote_pair(lo, hi);
+        let inf = self.is_inf(x);
+        self.sel_k(inf, f32::NAN, tan)
+    }
+
+    /// The f64 halves (lanes 0–1, 2–3) of `(sin x, cos x)` for
+    /// [`Self::sin_cos_pair_precise`] and [`Self::tan_precise`], before
+    /// rounding (infinite lanes are the callers' to patch).
+    fn sin_cos_halves_precise(&mut self, x: Value) -> ([Value; 2], [Value; 2]) {
         self.order_anchor(x);
-        let x_in = x;
         let x = self.clamp_keep_nan(x, -4_294_967_296.0, 4_294_967_296.0);
         let mut sines = [x; 2];
         let mut cosines = [x; 2];
@@ -435,12 +462,7 @@ impl Emit<'_> {
             *sine = self.b.ins().bxor(sin_r, sin_sign);
             *cosine = self.b.ins().bxor(cos_r, cos_sign);
         }
-        let inf = self.is_inf(x_in);
-        let sin = self.demote_pair(sines[0], sines[1]);
-        let sin = self.sel_k(inf, f32::NAN, sin);
-        let cos = self.demote_pair(cosines[0], cosines[1]);
-        let cos = self.sel_k(inf, f32::NAN, cos);
-        (sin, cos)
+        (sines, cosines)
     }
 
     /// The shared asin kernel: for |x| ≤ 0.5 `asin(x)`; above, the half-angle

@@ -37,6 +37,8 @@ pub enum MathHelper {
     SinCosPrecise,
     SinPrecise,
     CosPrecise,
+    /// `tan` in both flavours (the f64 quotient, see `translate.rs`).
+    Tan,
     Asin,
     Acos,
     Atan,
@@ -52,12 +54,13 @@ pub enum MathHelper {
 }
 
 impl MathHelper {
-    pub const ALL: [MathHelper; 17] = [
+    pub const ALL: [MathHelper; 18] = [
         MathHelper::SinCosFastBounded,
         MathHelper::SinCosFast,
         MathHelper::SinCosPrecise,
         MathHelper::SinPrecise,
         MathHelper::CosPrecise,
+        MathHelper::Tan,
         MathHelper::Asin,
         MathHelper::Acos,
         MathHelper::Atan,
@@ -80,6 +83,7 @@ impl MathHelper {
             MathHelper::SinCosPrecise => "wrinkle_sin_cos_precise",
             MathHelper::SinPrecise => "wrinkle_sin_precise",
             MathHelper::CosPrecise => "wrinkle_cos_precise",
+            MathHelper::Tan => "wrinkle_tan",
             MathHelper::Asin => "wrinkle_asin",
             MathHelper::Acos => "wrinkle_acos",
             MathHelper::Atan => "wrinkle_atan",
@@ -233,6 +237,7 @@ impl Emit<'_> {
             MathHelper::SinCosPrecise => pair(self.sin_cos_pair_precise(x)),
             MathHelper::SinPrecise => vec![self.sin_or_cos_precise(x, false)],
             MathHelper::CosPrecise => vec![self.sin_or_cos_precise(x, true)],
+            MathHelper::Tan => vec![self.tan_precise(x)],
             MathHelper::Asin => vec![self.asin_inline(x)],
             MathHelper::Acos => vec![self.acos_inline(x)],
             MathHelper::Atan => vec![self.atan_inline(x)],
@@ -290,6 +295,10 @@ impl Emit<'_> {
         } else {
             self.math1(MathHelper::CosPrecise, x)
         }
+    }
+
+    pub(super) fn tan(&mut self, x: Value) -> Value {
+        self.math1(MathHelper::Tan, x)
     }
 
     pub(super) fn asin(&mut self, x: Value) -> Value {

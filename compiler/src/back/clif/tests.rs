@@ -281,9 +281,35 @@ fn trig_instructions(builtins: &[Builtin]) -> usize {
 }
 
 #[test]
-fn tan_shares_the_sin_cos_kernel_of_its_operand() {
+fn tan_is_the_precise_kernel_in_the_fast_flavour_too() {
+    // The fast flavour lowers tan exactly as the precise one does (the f64
+    // quotient), and sin with cos of the same operand still share one fast
+    // kernel beside it.
+    let mut b = FnBuilder::entry("height", Type::Float);
+    let u = b.u();
+    let t = b.call(Builtin::Tan, &[u]);
+    let tan_only = b.finish(t);
+    let precise = lower(
+        &tan_only,
+        &[],
+        Features {
+            fma: true,
+            ..Features::BASELINE
+        },
+    )
+    .unwrap();
+    let count = |f: &cranelift_codegen::ir::Function| -> usize {
+        f.layout
+            .blocks()
+            .map(|b| f.layout.block_insts(b).count())
+            .sum()
+    };
+    assert_eq!(fast_kernel_instructions(&tan_only), count(&precise));
     let tan = trig_instructions(&[Builtin::Tan]);
+    let sin_cos = trig_instructions(&[Builtin::Sin, Builtin::Cos]);
     let all = trig_instructions(&[Builtin::Sin, Builtin::Tan, Builtin::Cos]);
-    // Two more additions, no second reduction or polynomial (~60).
-    assert!(all <= tan + 4, "{all} vs {tan} instructions");
+    assert!(
+        all <= tan + sin_cos + 4,
+        "{all} vs {tan} + {sin_cos} instructions"
+    );
 }

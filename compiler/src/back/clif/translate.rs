@@ -649,7 +649,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
 
     /// `sin` or `cos` (`which`) of `arg` through the shared kernel; the other
     /// one is recorded for value numbering, so the matching `cos` or `sin`
-    /// (or `tan`) in the same scope costs nothing.
+    /// in the same scope costs nothing.
     fn sin_cos(&mut self, which: Builtin, arg: ExprId, ty: Type) -> Result<Comps, ClifError> {
         let (sines, cosines) = self.sin_and_cos(arg, ty)?;
         Ok(if which == Builtin::Sin {
@@ -693,16 +693,16 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         Ok((sines, cosines))
     }
 
-    /// `tan = sin / cos` of the shared kernel (exact reduction to 2³², like
-    /// theirs; Cephes' `tanf` with its own f32 reduction was 65 ulp off at
-    /// 1.04e6), so a `sin` or `cos` of the same operand costs nothing more.
-    fn tan(&mut self, arg: ExprId, ty: Type) -> Result<Comps, ClifError> {
-        let (sines, cosines) = self.sin_and_cos(arg, ty)?;
-        Ok(sines
-            .into_iter()
-            .zip(cosines)
-            .map(|(s, c)| self.e.div(s, c))
-            .collect())
+    /// `tan` in both flavours: the f64 quotient of the precise `sin` and
+    /// `cos` (the exact reduction to 2³²; Cephes' `tanf` with its own f32
+    /// reduction was 65 ulp off at 1.04e6), rounded once. Near its poles
+    /// `tan` turns a last-ulp error of `cos` into a large one, and it is
+    /// rare in shaders, so the fast flavour does not trade its accuracy:
+    /// `sin / cos` of the fast kernels was 1.9 ulp off, and a differential
+    /// run found `-65536 % tan(…)` amplifying less than that to 0.008.
+    fn tan(&mut self, arg: ExprId) -> Result<Comps, ClifError> {
+        let x = self.value(arg)?;
+        Ok(x.into_iter().map(|c| self.e.tan(c)).collect())
     }
 
     /// Whether `arg` provably stays within the fast trigonometric
@@ -972,7 +972,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 map(self, &|e, x| e.cos(x[0], bounded))
             }
             F::Tan => match args {
-                [arg] => self.tan(*arg, ty)?,
+                [arg] => self.tan(*arg)?,
                 _ => return err("tan takes one operand"),
             },
             F::Asin => map(self, &|e, x| e.asin(x[0])),
@@ -1155,12 +1155,11 @@ fn length(e: &mut Emit<'_>, v: &[Value]) -> Value {
     e.b.ins().sqrt(d)
 }
 
-/// Operands that some `sin` and some `cos` of `function` share, and those
-/// of every `tan` (which needs both).
+/// Operands that some `sin` and some `cos` of `function` share (`tan` has
+/// its own kernel).
 fn sin_cos_args(function: &ir::Function) -> HashSet<ExprId> {
     let mut sines = HashSet::new();
     let mut cosines = HashSet::new();
-    let mut tangents = HashSet::new();
     for expr in &function.exprs {
         if let ExprKind::Builtin(b, args) = &expr.kind
             && let [arg] = args.as_slice()
@@ -1172,14 +1171,9 @@ fn sin_cos_args(function: &ir::Function) -> HashSet<ExprId> {
                 Builtin::Cos => {
                     cosines.insert(*arg);
                 }
-                Builtin::Tan => {
-                    tangents.insert(*arg);
-                }
                 _ => {}
             }
         }
     }
-    let mut shared: HashSet<ExprId> = sines.intersection(&cosines).copied().collect();
-    shared.extend(tangents);
-    shared
+    sines.intersection(&cosines).copied().collect()
 }
