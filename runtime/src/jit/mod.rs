@@ -226,6 +226,13 @@ fn codegen_error(function: &ir::Function, e: &dyn fmt::Display) -> JitError {
     }
 }
 
+fn helper_error(helper: clif::MathHelper, e: &dyn fmt::Display) -> JitError {
+    JitError::Codegen {
+        function: helper.symbol().into(),
+        message: e.to_string(),
+    }
+}
+
 /// The host ISA twice: with the backtracking register allocator, and with
 /// the single-pass one for kernels over [`LARGE_KERNEL_INSTRUCTIONS`].
 #[derive(Clone, Copy)]
@@ -282,10 +289,7 @@ fn compile_helper(
     id: FuncId,
 ) -> Result<CompiledKernel, JitError> {
     let started = Instant::now();
-    let failed = |message: String| JitError::Codegen {
-        function: helper.symbol().into(),
-        message,
-    };
+    let failed = |message: String| helper_error(helper, &message);
     let mut ctx = cranelift_codegen::Context::new();
     ctx.func.signature = helper.signature(isa.default_call_conv());
     clif::translate_helper(helper, features, isa.frontend_config(), &mut ctx.func)
@@ -450,10 +454,7 @@ impl JitShader {
                     Linkage::Local,
                     &helper.signature(call_conv),
                 )
-                .map_err(|e| JitError::Codegen {
-                    function: helper.symbol().into(),
-                    message: e.to_string(),
-                })?;
+                .map_err(|e| helper_error(helper, &e))?;
             helper_ids.push((helper, id));
         }
         let helpers = clif::MathHelpers::new(call_conv, |helper| {
@@ -539,10 +540,7 @@ impl JitShader {
             }
             let code = compile_helper(jit.isa(), helper, features, id)?;
             jit.define_function_bytes(id, code.alignment, &code.bytes, &code.relocs)
-                .map_err(|e| JitError::Codegen {
-                    function: helper.symbol().into(),
-                    message: format!("{e:?}"),
-                })?;
+                .map_err(|e| helper_error(helper, &format!("{e:?}")))?;
         }
         times.math_helpers = called.len();
         jit.finalize_definitions().map_err(|e| JitError::Codegen {

@@ -25,6 +25,7 @@ use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
 use super::emit::{Emit, F32X4};
 use super::{ClifError, Features};
+use crate::ir::Builtin;
 
 /// One out-of-line transcendental: `f32x4` arguments to `f32x4` results.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -97,6 +98,27 @@ impl MathHelper {
             MathHelper::Cosh => "wrinkle_cosh",
             MathHelper::Tanh => "wrinkle_tanh",
         }
+    }
+
+    /// The helper of a builtin whose kernel does not depend on the flavour
+    /// or on a range proof (every transcendental but `sin` and `cos`).
+    pub(super) fn of_builtin(builtin: Builtin) -> Option<MathHelper> {
+        Some(match builtin {
+            Builtin::Tan => MathHelper::Tan,
+            Builtin::Asin => MathHelper::Asin,
+            Builtin::Acos => MathHelper::Acos,
+            Builtin::Atan => MathHelper::Atan,
+            Builtin::Atan2 => MathHelper::Atan2,
+            Builtin::Exp => MathHelper::Exp,
+            Builtin::Exp2 => MathHelper::Exp2,
+            Builtin::Log => MathHelper::Log,
+            Builtin::Log2 => MathHelper::Log2,
+            Builtin::Pow => MathHelper::Pow,
+            Builtin::Sinh => MathHelper::Sinh,
+            Builtin::Cosh => MathHelper::Cosh,
+            Builtin::Tanh => MathHelper::Tanh,
+            _ => return None,
+        })
     }
 
     fn index(self) -> usize {
@@ -253,12 +275,12 @@ impl Emit<'_> {
         }
     }
 
-    fn math1(&mut self, helper: MathHelper, x: Value) -> Value {
-        self.math(helper, &[x]).first().copied().unwrap_or(x)
-    }
-
-    fn math_xy(&mut self, helper: MathHelper, x: Value, y: Value) -> Value {
-        self.math(helper, &[x, y]).first().copied().unwrap_or(x)
+    /// The one result of `helper` of `x` (and `y` for the two-operand
+    /// ones, in the builtin's order: `atan2(y, x)` is `math1(Atan2, y, x)`).
+    pub(super) fn math1(&mut self, helper: MathHelper, x: Value, y: Value) -> Value {
+        let operands = [x, y];
+        let args = operands.get(..helper.arguments()).unwrap_or(&operands);
+        self.math(helper, args).first().copied().unwrap_or(x)
     }
 
     fn math2(&mut self, helper: MathHelper, x: Value) -> (Value, Value) {
@@ -285,7 +307,7 @@ impl Emit<'_> {
         if self.features.fast_math {
             self.sin_cos_pair(x, bounded).0
         } else {
-            self.math1(MathHelper::SinPrecise, x)
+            self.math1(MathHelper::SinPrecise, x, x)
         }
     }
 
@@ -293,60 +315,8 @@ impl Emit<'_> {
         if self.features.fast_math {
             self.sin_cos_pair(x, bounded).1
         } else {
-            self.math1(MathHelper::CosPrecise, x)
+            self.math1(MathHelper::CosPrecise, x, x)
         }
-    }
-
-    pub(super) fn tan(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Tan, x)
-    }
-
-    pub(super) fn asin(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Asin, x)
-    }
-
-    pub(super) fn acos(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Acos, x)
-    }
-
-    pub(super) fn atan(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Atan, x)
-    }
-
-    pub(super) fn atan2(&mut self, y: Value, x: Value) -> Value {
-        self.math_xy(MathHelper::Atan2, y, x)
-    }
-
-    pub(super) fn exp(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Exp, x)
-    }
-
-    pub(super) fn exp2(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Exp2, x)
-    }
-
-    pub(super) fn log(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Log, x)
-    }
-
-    pub(super) fn log2(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Log2, x)
-    }
-
-    pub(super) fn pow(&mut self, x: Value, y: Value) -> Value {
-        self.math_xy(MathHelper::Pow, x, y)
-    }
-
-    pub(super) fn sinh(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Sinh, x)
-    }
-
-    pub(super) fn cosh(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Cosh, x)
-    }
-
-    pub(super) fn tanh(&mut self, x: Value) -> Value {
-        self.math1(MathHelper::Tanh, x)
     }
 }
 

@@ -693,18 +693,6 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         Ok((sines, cosines))
     }
 
-    /// `tan` in both flavours: the f64 quotient of the precise `sin` and
-    /// `cos` (the exact reduction to 2³²; Cephes' `tanf` with its own f32
-    /// reduction was 65 ulp off at 1.04e6), rounded once. Near its poles
-    /// `tan` turns a last-ulp error of `cos` into a large one, and it is
-    /// rare in shaders, so the fast flavour does not trade its accuracy:
-    /// `sin / cos` of the fast kernels was 1.9 ulp off, and a differential
-    /// run found `-65536 % tan(…)` amplifying less than that to 0.008.
-    fn tan(&mut self, arg: ExprId) -> Result<Comps, ClifError> {
-        let x = self.value(arg)?;
-        Ok(x.into_iter().map(|c| self.e.tan(c)).collect())
-    }
-
     /// Whether `arg` provably stays within the fast trigonometric
     /// reduction's range (with a factor 2 to spare).
     fn trig_in_fast_range(&self, arg: ExprId) -> bool {
@@ -958,11 +946,6 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 let one = e.f(1.0);
                 e.div(one, s)
             }),
-            F::Exp => map(self, &|e, x| e.exp(x[0])),
-            F::Exp2 => map(self, &|e, x| e.exp2(x[0])),
-            F::Log => map(self, &|e, x| e.log(x[0])),
-            F::Log2 => map(self, &|e, x| e.log2(x[0])),
-            F::Pow => map(self, &|e, x| e.pow(x[0], x[1])),
             F::Sin => {
                 let bounded = args.first().is_some_and(|a| self.trig_in_fast_range(*a));
                 map(self, &|e, x| e.sin(x[0], bounded))
@@ -971,17 +954,29 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                 let bounded = args.first().is_some_and(|a| self.trig_in_fast_range(*a));
                 map(self, &|e, x| e.cos(x[0], bounded))
             }
-            F::Tan => match args {
-                [arg] => self.tan(*arg)?,
-                _ => return err("tan takes one operand"),
-            },
-            F::Asin => map(self, &|e, x| e.asin(x[0])),
-            F::Acos => map(self, &|e, x| e.acos(x[0])),
-            F::Atan => map(self, &|e, x| e.atan(x[0])),
-            F::Atan2 => map(self, &|e, x| e.atan2(x[0], x[1])),
-            F::Sinh => map(self, &|e, x| e.sinh(x[0])),
-            F::Cosh => map(self, &|e, x| e.cosh(x[0])),
-            F::Tanh => map(self, &|e, x| e.tanh(x[0])),
+            // One kernel whatever the flavour (tan's is the precise one in
+            // both: near its poles it magnifies any error of cos, and it is
+            // rare in shaders; the fast sin / cos was 1.9 ulp off, and a
+            // differential run found `-65536 % tan(…)` amplifying less than
+            // that to 0.008).
+            F::Tan
+            | F::Asin
+            | F::Acos
+            | F::Atan
+            | F::Atan2
+            | F::Exp
+            | F::Exp2
+            | F::Log
+            | F::Log2
+            | F::Pow
+            | F::Sinh
+            | F::Cosh
+            | F::Tanh => {
+                let Some(helper) = MathHelper::of_builtin(builtin) else {
+                    return err(format!("{} has no math kernel", builtin.name()));
+                };
+                map(self, &|e, x| e.math1(helper, x[0], x[1]))
+            }
             F::Radians => map(self, &|e, x| e.mul_k(x[0], RADIANS_PER_DEGREE)),
             F::Degrees => map(self, &|e, x| e.mul_k(x[0], DEGREES_PER_RADIAN)),
             F::Dot => vec![dot(&mut self.e, operand(0)?, operand(1)?)],
