@@ -89,6 +89,13 @@ fn interp_grad(interpreter: &mut Interpreter, u: f32, v: f32) -> [f32; 3] {
 /// differences; returns how many (point, axis) pairs were compared.
 fn check_gradient(f: &Function, points: &[(f64, f64)]) -> usize {
     let grads = gradients(f);
+    // Each gradient is compared with the height it belongs to: the optimiser
+    // folds constant subexpressions in f32, as the shader would compute them,
+    // so the optimised gradient is the derivative of the optimised height,
+    // whose f64 value differs from the unoptimised one by those roundings
+    // (pow(1 + c², 2.37) folded gave 2e-6 relative after an exp).
+    let (optimized_height, _) = run_pipeline(f.clone()).unwrap();
+    let heights = [f, &optimized_height];
     let no_params = ParamValues { values: Vec::new() };
     let mut interpreters: Vec<Interpreter> = grads
         .iter()
@@ -96,8 +103,14 @@ fn check_gradient(f: &Function, points: &[(f64, f64)]) -> usize {
         .collect();
     let mut compared = 0;
     for &(u, v) in points {
-        let primal = eval_height(f, u, v);
         for (which, g) in grads.iter().enumerate() {
+            let f = heights[which];
+            let primal = eval_height(f, u, v);
+            let unoptimized = eval_height(heights[0], u, v);
+            assert!(
+                (primal.is_nan() && unoptimized.is_nan()) || close(primal, unoptimized, 1e-5),
+                "optimised height {primal} against {unoptimized} at ({u}, {v})"
+            );
             let [value, du, dv] = eval_grad(g, u, v);
             // The same gradient in f32 through the reference interpreter:
             // the guards must hold there too.
@@ -1173,6 +1186,28 @@ fn build_smooth(b: &mut IrBuilder, e: &Smooth, u: ExprId, v: ExprId) -> ExprId {
             b.extract(c, 2)
         }
     }
+}
+
+/// A case the property test below once shrank to: `pow(1 + c², 2.37)` folds
+/// in f32, and the exp after it turns that rounding into 2e-6 of the
+/// derivative, so the optimised gradient only matches the optimised height.
+#[test]
+fn a_gradient_with_folded_constants_matches_its_own_height() {
+    let e = Smooth::ExpSin(Box::new(Smooth::Mix(
+        Box::new(Smooth::PowPositive(
+            Box::new(Smooth::Const(-1.528755)),
+            2.3708336,
+        )),
+        Box::new(Smooth::V),
+        Box::new(Smooth::V),
+    )));
+    let mut b = IrBuilder::height();
+    let u = b.u();
+    let v = b.v();
+    let r = build_smooth(&mut b, &e, u, v);
+    let f = b.finish_height(r);
+    let points = [(0.1, -0.7011), (0.1, -0.5), (0.25, 0.3), (0.0, 1.0)];
+    assert_eq!(check_gradient(&f, &points), 16);
 }
 
 proptest! {
