@@ -315,37 +315,48 @@ impl<'a> Reference<'a> {
 
     /// Autodiff vs central differences of `height` in f32 (Richardson over
     /// h = 4e-3, 2e-3, 1e-3): checked only where two extrapolations agree
-    /// and the central difference over 2e-4 agrees with them (the function
-    /// is smooth at this scale); 2e-2 relative.
+    /// and the central differences over 2e-4 and 2e-5 agree with them (the
+    /// function is smooth at these scales); 2e-2 relative.
     fn check_fd(&mut self, u: f32, v: f32, grad: [f32; 3]) -> Result<bool, String> {
         let mut checked = false;
         for (axis, want) in [(0, grad[1]), (1, grad[2])] {
-            let mut at = |t: f32| {
+            let coordinate = if axis == 0 { u } else { v };
+            let mut at = |x: f32| {
                 if axis == 0 {
-                    f64::from(self.height(u + t, v))
+                    f64::from(self.height(x, v))
                 } else {
-                    f64::from(self.height(u, v + t))
+                    f64::from(self.height(u, x))
                 }
             };
-            let mut central = |h: f32| (at(h) - at(-h)) / (2.0 * f64::from(h));
+            // Divided by the distance between the two f32 points actually
+            // evaluated, which at the finest step differs from 2h by up to
+            // a few percent.
+            let mut central = |h: f32| {
+                let (above, below) = (coordinate + h, coordinate - h);
+                (at(above) - at(below)) / (f64::from(above) - f64::from(below))
+            };
             let (c4, c2, c1) = (central(4e-3), central(2e-3), central(1e-3));
-            // The slope at a far finer step: a sawtooth whose teeth are
+            // The slopes at far finer steps: a sawtooth whose teeth are
             // narrower than the steps above (`(u * u) % 0.008`) fools the
-            // Richardson agreement, not this.
-            let fine = central(2e-4);
+            // Richardson agreement; teeth down to 2e-5 wide fool no step
+            // (`u % 0.000201` fooled 2e-4 as well, seed 31337).
+            let fine = [central(2e-4), central(2e-5)];
             let (r1, r2) = ((4.0 * c2 - c4) / 3.0, (4.0 * c1 - c2) / 3.0);
             let scale = 1.0 + r2.abs() + f64::from(grad[0].abs());
             if !(r1.is_finite() && r2.is_finite()) || (r1 - r2).abs() > 1e-3 * scale || scale > 1e3
             {
                 continue;
             }
-            if (fine - r2).abs() > 1e-2 * scale {
+            if fine
+                .iter()
+                .any(|f| !f.is_finite() || (f - r2).abs() > 1e-2 * scale)
+            {
                 continue;
             }
             // Flat in f32 at every step while the real function is not: a
             // term absorbed by rounding (`2147483647.0 + v`), which autodiff
             // differentiates and finite differences cannot see.
-            if [c4, c2, c1, fine] == [0.0; 4] {
+            if [c4, c2, c1, fine[0], fine[1]] == [0.0; 5] {
                 continue;
             }
             checked = true;
@@ -839,6 +850,19 @@ fn saved_regressions_agree() {
         }
     }
     eprintln!("differential: {} saved regressions agree", files.len());
+}
+
+/// The finite-difference oracle must not take a sawtooth with teeth 2e-4
+/// wide for a slope: at this point, seed 31337 (5,000 cases) saw the
+/// Richardson steps and the 2e-4 step agree on -0.0062 (the teeth's
+/// average) against autodiff's exact 1.
+#[test]
+fn a_fine_sawtooth_is_not_taken_for_a_slope() {
+    let source = "param q1: float = 0.20124733 in -1..2;\n\
+                  fn height(u: float, v: float) -> float { return u % (q1 * 0.001); }";
+    if let Err(e) = check_source(source, &[(-1.30969, 1.1230773), (0.4, 0.5)], &[]) {
+        panic!("{e}");
+    }
 }
 
 /// The fixed points of `replay` and `saved_regressions_agree`.
