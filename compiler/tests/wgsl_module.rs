@@ -321,6 +321,23 @@ fn prefix_and_bindings_apply_everywhere() {
     );
 }
 
+/// `module`'s WGSL and the members and size of its `Params` struct as naga
+/// parses the text back.
+fn wgsl_params_struct(module: &Module) -> (String, Vec<naga::StructMember>, u32) {
+    let text =
+        String::from_utf8(wgsl::write(module, Target::Wgsl, &Options::default()).unwrap()).unwrap();
+    let reparsed = naga::front::wgsl::parse_str(&text).unwrap();
+    let (_, ty) = reparsed
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("Params"))
+        .expect("Params struct");
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("Params is no struct");
+    };
+    (text, members.clone(), *span)
+}
+
 #[test]
 fn params_layout_matches_naga_wgsl_layout() {
     let params: Vec<Param> = vec![
@@ -338,20 +355,10 @@ fn params_layout_matches_naga_wgsl_layout() {
 
     let mut module = minimal_module();
     module.params = params.clone();
-    let text = String::from_utf8(wgsl::write(&module, Target::Wgsl, &Options::default()).unwrap())
-        .unwrap();
-    let reparsed = naga::front::wgsl::parse_str(&text).unwrap();
-    let (_, ty) = reparsed
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("Params"))
-        .expect("Params struct");
-    let naga::TypeInner::Struct { members, span } = &ty.inner else {
-        panic!("Params is no struct");
-    };
+    let (text, members, span) = wgsl_params_struct(&module);
     let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
     assert_eq!(offsets, layout.offsets, "{text}");
-    assert_eq!(*span, layout.size);
+    assert_eq!(span, layout.size);
 
     let mut values = wrinkle_compiler::ir::ParamValues::defaults(&module);
     values.values[4] = ConstValue::Int(-2);
@@ -366,6 +373,55 @@ fn params_layout_matches_naga_wgsl_layout() {
         wgsl::pack_params(&params, &values),
         Err(WgslError::InvalidOption { .. })
     ));
+}
+
+/// naga's namer renames some struct members (`loop` → `loop_`, `__x` →
+/// `_x`, which then pushes the param `_x` to `_x_1`); the header names the
+/// WGSL field of each param, checked here against the struct naga parses
+/// back, member by member at the header's byte offsets.
+#[test]
+fn the_header_names_each_params_wgsl_field() {
+    let names = ["__x", "_x", "loop", "f32", "params", "x_1", "x", "amp"];
+    let mut module = minimal_module();
+    module.params = names
+        .iter()
+        .map(|name| param(name, ConstValue::Float(vec![1.0])))
+        .collect();
+    let (text, members, _) = wgsl_params_struct(&module);
+    let mut renamed = 0;
+    for name in names {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("//   {name}: float at byte ")))
+            .unwrap_or_else(|| panic!("no header line for {name}:\n{text}"));
+        let offset: u32 = line["//   ".len() + name.len() + ": float at byte ".len()..]
+            .split(|c: char| !c.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let field = match line.split_once("(WGSL field `") {
+            Some((_, rest)) => {
+                renamed += 1;
+                rest.split('`').next().unwrap().to_string()
+            }
+            None => name.to_string(),
+        };
+        let member = members.iter().find(|m| m.offset == offset).unwrap();
+        assert_eq!(
+            member.name.as_deref(),
+            Some(field.as_str()),
+            "{name}:\n{text}"
+        );
+    }
+    assert!(
+        renamed >= 4,
+        "naga renamed fewer fields than expected:\n{text}"
+    );
+    // Other targets name their own fields; the header claims nothing there.
+    let glsl = String::from_utf8(wgsl::write(&module, Target::Glsl, &Options::default()).unwrap())
+        .unwrap();
+    assert!(!glsl.contains("WGSL field"), "{glsl}");
 }
 
 #[test]

@@ -493,9 +493,44 @@ fn describe_value(value: &ir::ConstValue) -> String {
     }
 }
 
+/// The names naga's WGSL writer gives the members of the params struct, in
+/// declaration order: its namer changes some (`loop` → `loop_`, `x_1` →
+/// `x_1_`, `__x` → `_x`, and a clash then gets `_1`), so host code that
+/// binds by name needs them. Empty without params.
+fn wgsl_param_fields(naga_module: &naga::Module, params_type: &str) -> Vec<String> {
+    let mut names = naga::FastHashMap::default();
+    // The same keyword sets and reserved prefixes as `back::wgsl::Writer`.
+    naga::proc::Namer::default().reset(
+        naga_module,
+        &naga::keywords::wgsl::RESERVED_SET,
+        &naga::keywords::wgsl::BUILTIN_IDENTIFIER_SET,
+        naga::proc::CaseInsensitiveKeywordSet::empty(),
+        &["__", "_naga"],
+        &mut names,
+    );
+    naga_module
+        .types
+        .iter()
+        .find(|(_, ty)| ty.name.as_deref() == Some(params_type))
+        .map(|(handle, ty)| match &ty.inner {
+            TypeInner::Struct { members, .. } => (0..members.len())
+                .filter_map(|index| {
+                    let index = u32::try_from(index).ok()?;
+                    names
+                        .get(&naga::proc::NameKey::StructMember(handle, index))
+                        .cloned()
+                })
+                .collect(),
+            _ => Vec::new(),
+        })
+        .unwrap_or_default()
+}
+
 /// The header comment (`//` lines, valid in every text target): the source,
 /// the exports, the params' layout and the bake kernel's bindings.
-pub fn header(module: &ir::Module, target: Target, opts: &Options) -> String {
+/// `wgsl_fields` are the params struct's member names in WGSL
+/// ([`wgsl_param_fields`]); a param whose field is named differently says so.
+fn header(module: &ir::Module, target: Target, opts: &Options, wgsl_fields: &[String]) -> String {
     let names = ExportNames::new(&opts.prefix);
     let source: String = if opts.source_name.is_empty() {
         "<input>".into()
@@ -537,7 +572,13 @@ pub fn header(module: &ir::Module, target: Target, opts: &Options) -> String {
             "Params: var<uniform> {}: {} at @group({}) @binding({}), {} bytes:",
             names.params, names.params_type, opts.group, opts.binding, layout.size
         ));
-        for (param, offset) in module.params.iter().zip(&layout.offsets) {
+        for (index, (param, offset)) in module.params.iter().zip(&layout.offsets).enumerate() {
+            let field = match wgsl_fields.get(index) {
+                Some(field) if target == Target::Wgsl && *field != param.name => {
+                    format!(" (WGSL field `{field}`)")
+                }
+                _ => String::new(),
+            };
             let range = param
                 .range
                 .map(|(lo, hi)| format!(" in {}..{}", lo as f32, hi as f32))
@@ -548,7 +589,7 @@ pub fn header(module: &ir::Module, target: Target, opts: &Options) -> String {
                 ""
             };
             lines.push(format!(
-                "  {}: {} at byte {offset}{stored}, default {}{range}",
+                "  {}: {} at byte {offset}{stored}{field}, default {}{range}",
                 param.name,
                 param.ty,
                 describe_value(&param.default)
@@ -640,6 +681,16 @@ pub fn write_wgsl(module: &ir::Module, opts: &Options) -> Result<String, WgslErr
 /// assert_eq!(spirv[..4], 0x0723_0203u32.to_le_bytes());
 /// ```
 pub fn write(module: &ir::Module, target: Target, opts: &Options) -> Result<Vec<u8>, WgslError> {
+    // The lowering and naga's validator and writers recurse over the
+    // program's nesting, up to `MAX_INLINED_DEPTH` levels.
+    crate::stack::on_deep_stack(|| write_on_this_thread(module, target, opts))
+}
+
+fn write_on_this_thread(
+    module: &ir::Module,
+    target: Target,
+    opts: &Options,
+) -> Result<Vec<u8>, WgslError> {
     let mut opts = opts.clone();
     if target.needs_entry_point() {
         opts.bake_kernel = true;
@@ -750,7 +801,8 @@ pub fn write(module: &ir::Module, target: Target, opts: &Options) -> Result<Vec<
             return Ok(words.iter().flat_map(|w| w.to_le_bytes()).collect());
         }
     };
-    let mut output = header(module, target, &opts);
+    let fields = wgsl_param_fields(&naga_module, &names.params_type);
+    let mut output = header(module, target, &opts, &fields);
     output.push_str(&text);
     Ok(output.into_bytes())
 }
