@@ -10,6 +10,8 @@ mod cmd_bake;
 mod cmd_preview;
 
 fn main() {
-    let code = cli::run();
+    // Every stage that recurses over a program's nesting runs on a stack
+    // sized for the deepest program the limits allow.
+    let code = wrinkle_compiler::stack::on_deep_stack(cli::run);
     std::process::exit(code);
 }

@@ -115,6 +115,105 @@ fn an_inlining_bomb_is_refused_without_expanding_it() {
     assert!(text.contains("more than 1000000 operations"), "{text}");
 }
 
+/// `n` functions, each nesting its call of the next inside `depth` `if`s
+/// (under the parser's 256 per function), so the nesting adds up across the
+/// calls once they are inlined.
+fn nested_chain(n: usize, depth: usize) -> String {
+    let mut source = String::new();
+    for k in 0..n {
+        source.push_str(&format!(
+            "fn f{k}(x: float) -> float {{ {} return f{}(x) + 1.0; {} return 0.0; }}\n",
+            "if x < 1000.0 { ".repeat(depth),
+            k + 1,
+            "} ".repeat(depth)
+        ));
+    }
+    source.push_str(&format!("fn f{n}(x: float) -> float {{ return x; }}\n"));
+    source + &height_returning("f0(u)")
+}
+
+/// Every stage recurses over the nesting of the inlined program; the
+/// deepest program under the limit must go through all of them, in the
+/// debug build too, and anything deeper is refused, never a stack overflow
+/// (a chain of 5,000 calls, 30 × 127 nested `if`s, and 5,000 early returns
+/// all aborted the process before the limit).
+#[test]
+fn nesting_across_calls_is_limited_and_the_deepest_program_runs_everywhere() {
+    let depth = 120;
+    let deepest = (1..20)
+        .take_while(|&n| wrinkle_compiler::compile(&nested_chain(n, depth), "d.bump").is_ok())
+        .last()
+        .unwrap();
+    assert!(deepest >= 7, "only {deepest} × {depth} nested ifs compile");
+    let text = refused(
+        &nested_chain(deepest + 1, depth),
+        "nesting too deep",
+        FIVE_SECONDS,
+    );
+    assert!(
+        text.contains("more than 1024 levels after inlining `height`"),
+        "{text}"
+    );
+    assert!(text.contains("inlining chain: height → f0 → f1"), "{text}");
+
+    let chain: String = (0..5000)
+        .map(|k| {
+            format!(
+                "fn f{k}(x: float) -> float {{ return f{}(x) + 1.0; }}\n",
+                k + 1
+            )
+        })
+        .chain(["fn f5000(x: float) -> float { return x; }\n".into()])
+        .collect::<String>()
+        + &height_returning("f0(u)");
+    refused(&chain, "nesting too deep", FIVE_SECONDS);
+    let early_returns: String = (0..5000)
+        .map(|k| format!("if u > {k}.5 {{ return {k}.0; }} "))
+        .collect();
+    let early_returns =
+        format!("fn height(u: float, v: float) -> float {{ {early_returns} return -1.0; }}\n");
+    refused(&early_returns, "nesting too deep", FIVE_SECONDS);
+
+    // The deepest accepted program, through every command (the debug
+    // binary: the stages' frames are largest there).
+    let dir = std::env::temp_dir().join(format!("wrinkle-deep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("deep.bump");
+    std::fs::write(&file, nested_chain(deepest, depth)).unwrap();
+    let file = file.to_str().unwrap();
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let expected = format!("0.5 0.5 {} 1 0\n", deepest as f32 + 0.5);
+    for backend in ["jit", "interp"] {
+        let o = wrinkle(
+            &["eval", file, "--at", "0.5,0.5", "--backend", backend],
+            None,
+        );
+        assert!(o.status.success(), "eval {backend}: {}", stderr(&o));
+        assert_eq!(
+            String::from_utf8_lossy(&o.stdout),
+            expected,
+            "eval {backend}"
+        );
+    }
+    for target in ["wgsl", "glsl", "hlsl", "msl", "spv"] {
+        let path = out(&format!("deep.{target}"));
+        let o = wrinkle(&["compile", file, "--target", target, "-o", &path], None);
+        assert!(o.status.success(), "compile {target}: {}", stderr(&o));
+    }
+    let o = wrinkle(
+        &["bake", file, "--size", "4", "--normal-map", &out("n.png")],
+        None,
+    );
+    assert!(o.status.success(), "bake: {}", stderr(&o));
+    let o = wrinkle(
+        &["preview", file, "--size", "8x8", "-o", &out("p.png")],
+        None,
+    );
+    assert!(o.status.success(), "preview: {}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn nested_loops_whose_product_explodes_are_refused() {
     // Constant bounds: 1024^3 iterations.

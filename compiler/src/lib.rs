@@ -127,6 +127,7 @@ pub mod numeric;
 pub mod params;
 pub mod prelude;
 pub mod proc;
+pub mod stack;
 pub mod valid;
 
 use diag::{Diagnostic, SourceMap};
@@ -418,8 +419,13 @@ pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> 
         is_prelude: true,
     }));
     let whole = Span::new(0, source.len());
-    let analysed = front::sema::analyse(&files, whole).map_err(|d| fail(d, &sources))?;
-    let module = finish(analysed).map_err(|d| fail(vec![d], &sources))?;
+    // Lowering inlines every call, so from here on the depth is the
+    // program's across calls, not one function's: a deep stack for it.
+    let module = stack::on_deep_stack(|| {
+        let analysed = front::sema::analyse(&files, whole)?;
+        finish(analysed).map_err(|d| vec![d])
+    })
+    .map_err(|d| fail(d, &sources))?;
     Ok(Compiled { module, sources })
 }
 

@@ -502,16 +502,25 @@ impl JitShader {
             let handles: Vec<_> = jobs
                 .iter()
                 .map(|&(_, function, id)| {
-                    scope.spawn(move || compile_kernel(isas, function, lowering, id))
+                    // The lowering recurses over the kernel's nesting (up
+                    // to `MAX_INLINED_DEPTH` levels).
+                    std::thread::Builder::new()
+                        .name(format!("wrinkle-jit-{}", function.name))
+                        .stack_size(wrinkle_compiler::stack::DEEP_STACK_BYTES)
+                        .spawn_scoped(scope, move || compile_kernel(isas, function, lowering, id))
                 })
                 .collect();
             handles
                 .into_iter()
                 .zip(&jobs)
-                .map(|(handle, &(_, function, _))| {
-                    handle.join().unwrap_or_else(|_| {
+                .map(|(handle, &(_, function, _))| match handle {
+                    Ok(handle) => handle.join().unwrap_or_else(|_| {
                         Err(codegen_error(function, &"the compiler thread panicked"))
-                    })
+                    }),
+                    Err(e) => Err(codegen_error(
+                        function,
+                        &format!("cannot start a compiler thread: {e}"),
+                    )),
                 })
                 .collect()
         });

@@ -16,6 +16,17 @@ use crate::ir::{self, ConstValue, ExprId, ExprKind, Literal, LocalId, Span, Stmt
 /// The most IR operations an entry point may have after inlining (SPEC §8).
 pub const MAX_PROGRAM_OPS: usize = 1_000_000;
 
+/// The deepest nesting an entry point may reach once its calls are inlined:
+/// each inlined call, expression operand and nested block is a level. The
+/// parser holds one function to 256 levels (SPEC §8), but a chain of calls
+/// nests each callee inside its call site, and statements after an early
+/// `return` move into the guard's arm, so without this bound a 1 MiB file
+/// could nest 100,000 levels deep, and every stage that recurses over
+/// blocks and expressions (this lowering, the passes, the interpreter, the
+/// back ends, naga) would overflow its stack. The stages run on threads
+/// sized for this depth ([`crate::stack`]).
+pub const MAX_INLINED_DEPTH: usize = 1024;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Flow {
     /// Control reaches the end without returning.
@@ -50,10 +61,22 @@ pub struct Lowerer<'p> {
     blocks: Vec<Vec<Stmt>>,
     /// The chain of inlined calls, for the size-limit diagnostic.
     call_stack: Vec<(String, Span)>,
+    /// Levels of inlined calls, expressions and blocks around the current
+    /// point ([`MAX_INLINED_DEPTH`]).
+    depth: usize,
 }
 
 /// The reason lowering stopped.
 pub type LowerResult<T> = Result<T, Box<Diagnostic>>;
+
+/// Where a statement starts, for a diagnostic; `fallback` for an empty block.
+fn stmt_span(s: &TStmt, fallback: Span) -> Span {
+    match s {
+        TStmt::Let { value, .. } | TStmt::Assign { value, .. } | TStmt::Return(value) => value.span,
+        TStmt::If { span, .. } | TStmt::For { span, .. } => *span,
+        TStmt::Block(b) => b.first().map_or(fallback, |s| stmt_span(s, fallback)),
+    }
+}
 
 fn count_returns(stmts: &[TStmt]) -> usize {
     stmts
@@ -92,11 +115,68 @@ impl<'p> Lowerer<'p> {
             },
             blocks: vec![Vec::new()],
             call_stack: Vec::new(),
+            depth: 0,
         }
     }
 
+    /// The inlining chain as notes and the first call as a label.
+    fn with_chain(&self, mut d: Diagnostic) -> Box<Diagnostic> {
+        // The first frame is the entry point itself.
+        let calls = self.call_stack.get(1..).unwrap_or(&[]);
+        let chain: Vec<&str> = calls.iter().map(|(n, _)| n.as_str()).collect();
+        if !chain.is_empty() {
+            const SHOWN: usize = 32;
+            let shown = if chain.len() > 2 * SHOWN {
+                let head = chain.get(..SHOWN).unwrap_or(&[]);
+                let tail = chain.get(chain.len() - SHOWN..).unwrap_or(&[]);
+                format!(
+                    "{} → … ({} more) … → {}",
+                    head.join(" → "),
+                    chain.len() - 2 * SHOWN,
+                    tail.join(" → ")
+                )
+            } else {
+                chain.join(" → ")
+            };
+            d = d.with_note(format!("inlining chain: {} → {shown}", self.f.name));
+        }
+        for (name, s) in calls.iter().take(1) {
+            d = d.with_secondary(*s, format!("`{name}` called here"));
+        }
+        Box::new(d)
+    }
+
+    /// Enters one level of nesting ([`MAX_INLINED_DEPTH`]); `leave` undoes it.
+    fn enter(&mut self, span: Span) -> LowerResult<()> {
+        self.depth += 1;
+        if self.depth <= MAX_INLINED_DEPTH {
+            return Ok(());
+        }
+        let d = Diagnostic::error(
+            format!(
+                "nesting too deep: more than {MAX_INLINED_DEPTH} levels after inlining `{}`",
+                self.f.name
+            ),
+            span,
+            "the limit was reached here",
+        )
+        .with_help(
+            "each inlined call nests its callee inside the call, and statements after an early \
+             `return` nest inside its guard: shorten chains of calls, or compute with a `var` \
+             instead of many early returns",
+        )
+        .with_note(format!(
+            "nesting is limited to {MAX_INLINED_DEPTH} levels across calls (256 within one function)"
+        ));
+        Err(self.with_chain(d))
+    }
+
+    fn leave(&mut self) {
+        self.depth = self.depth.saturating_sub(1);
+    }
+
     fn too_large(&self, span: Span) -> Box<Diagnostic> {
-        let mut d = Diagnostic::error(
+        let d = Diagnostic::error(
             format!(
                 "program too large: more than {MAX_PROGRAM_OPS} operations after inlining `{}`",
                 self.f.name
@@ -108,20 +188,7 @@ impl<'p> Lowerer<'p> {
             "call expensive functions fewer times, or use a `for` loop instead of repeated calls",
         )
         .with_note("SPEC §8: program size after inlining is limited to 10^6 operations");
-        // The first frame is the entry point itself.
-        let calls = self.call_stack.get(1..).unwrap_or(&[]);
-        let chain: Vec<&str> = calls.iter().map(|(n, _)| n.as_str()).collect();
-        if !chain.is_empty() {
-            d = d.with_note(format!(
-                "inlining chain: {} → {}",
-                self.f.name,
-                chain.join(" → ")
-            ));
-        }
-        for (name, s) in calls.iter().take(1) {
-            d = d.with_secondary(*s, format!("`{name}` called here"));
-        }
-        Box::new(d)
+        self.with_chain(d)
     }
 
     /// Appends an expression and its `Eval` to the current block.
@@ -221,6 +288,13 @@ impl<'p> Lowerer<'p> {
 
     /// Inlines user function `id` applied to already-evaluated `args`.
     fn inline(&mut self, id: FnId, args: Vec<ExprId>, call_span: Span) -> LowerResult<ExprId> {
+        self.enter(call_span)?;
+        let result = self.inline_body(id, args, call_span);
+        self.leave();
+        result
+    }
+
+    fn inline_body(&mut self, id: FnId, args: Vec<ExprId>, call_span: Span) -> LowerResult<ExprId> {
         let program = self.program;
         let (Some(def), Some(body)) = (
             program.fns.get(id),
@@ -293,6 +367,13 @@ impl<'p> Lowerer<'p> {
     }
 
     fn expr(&mut self, e: &TExpr, frame: &mut Frame) -> LowerResult<ExprId> {
+        self.enter(e.span)?;
+        let result = self.expr_kind(e, frame);
+        self.leave();
+        result
+    }
+
+    fn expr_kind(&mut self, e: &TExpr, frame: &mut Frame) -> LowerResult<ExprId> {
         let span = e.span;
         let ty = e.ty;
         match &e.kind {
@@ -400,10 +481,15 @@ impl<'p> Lowerer<'p> {
         frame: &mut Frame,
         vars: &[VarInfo],
     ) -> LowerResult<(Vec<Stmt>, Flow)> {
+        let span = stmts
+            .first()
+            .map_or(self.f.span, |s| stmt_span(s, self.f.span));
+        self.enter(span)?;
         self.blocks.push(Vec::new());
-        let flow = self.stmts(stmts, frame, vars)?;
+        let flow = self.stmts(stmts, frame, vars);
         let block = self.blocks.pop().unwrap_or_default();
-        Ok((block, flow))
+        self.leave();
+        Ok((block, flow?))
     }
 
     /// `if !done { rest }` — for statements that may follow a return.
