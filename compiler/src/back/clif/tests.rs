@@ -313,3 +313,32 @@ fn tan_is_the_precise_kernel_in_the_fast_flavour_too() {
         "{all} vs {tan} + {sin_cos} instructions"
     );
 }
+
+/// Sequential loops each with a counter of their own: the counters are
+/// defined just before their loop, so the SSA construction does not thread
+/// every counter through every earlier loop's header (block parameters it
+/// then removes, leaving aliases: N loops made N² values, and 20,000 loops
+/// asked for 26 GB).
+#[test]
+fn sequential_loops_make_a_linear_number_of_ssa_values() {
+    let count = |n: usize| {
+        let body = "for i in 0..int(u * 3.0) { x += u; } ".repeat(n);
+        let source =
+            format!("fn height(u: float, v: float) -> float {{ var x = 0.0; {body} return x; }}");
+        let compiled = crate::compile(&source, "loops.bump").unwrap();
+        let features = Features {
+            fma: false,
+            fast_math: false,
+            x86_truncate: false,
+        };
+        let f = lower(&compiled.module.height, &compiled.module.params, features).unwrap();
+        verify(&f);
+        f.dfg.num_values()
+    };
+    // Measured: 1,388 and 10,838 values; 3,838 and 170,438 without the fix.
+    let (small, large) = (count(50), count(400));
+    assert!(
+        large <= 10 * small,
+        "{small} SSA values for 50 loops, {large} for 400"
+    );
+}

@@ -60,6 +60,82 @@ pub struct FunctionTranslator<'a, 'f> {
     sin_cos_args: HashSet<ExprId>,
     /// Value ranges, for the range checks they make unnecessary.
     ranges: Ranges,
+    /// The locals each loop owns (see [`loop_private_locals`]), by the
+    /// address of the loop statement.
+    private_locals: HashMap<usize, Vec<LocalId>>,
+}
+
+/// The address of a statement: a key for it while the function is borrowed.
+fn stmt_key(stmt: &Stmt) -> usize {
+    std::ptr::from_ref(stmt) as usize
+}
+
+/// For each `for` loop, the locals referenced only inside it (its counter,
+/// `var`s declared in its body, the locals of calls inlined there) and in
+/// no loop nested deeper that holds all their references.
+///
+/// The translator defines them afresh (as zero) just before their loop.
+/// Cranelift's SSA construction otherwise looks a local up from its use back
+/// to its last definition, the zero given to every local at the top of the
+/// point loop, and puts a block parameter on the header of every loop in
+/// between: N loops in a row, each with its own counter, made N² parameters
+/// (20,000 loops asked for 26 GB). Lowered IR writes a local before reading
+/// it each time its scope is entered, so the fresh zero is never read.
+fn loop_private_locals(function: &ir::Function) -> HashMap<usize, Vec<LocalId>> {
+    /// Narrows the loop path owning `local` to the part it shares with `path`.
+    fn reference(owners: &mut [Option<Vec<usize>>], local: LocalId, path: &[usize]) {
+        if let Some(owner) = owners.get_mut(local.index()) {
+            *owner = Some(match owner.take() {
+                None => path.to_vec(),
+                Some(old) => old
+                    .iter()
+                    .zip(path)
+                    .take_while(|(a, b)| a == b)
+                    .map(|(a, _)| *a)
+                    .collect(),
+            });
+        }
+    }
+    /// The innermost loop path holding every reference of each local.
+    fn walk(
+        function: &ir::Function,
+        block: &[Stmt],
+        path: &mut Vec<usize>,
+        owners: &mut [Option<Vec<usize>>],
+    ) {
+        for stmt in block {
+            match stmt {
+                Stmt::Eval(id) => {
+                    if let Some(ExprKind::Load(local)) = function.expr(*id).map(|e| &e.kind) {
+                        reference(owners, *local, path);
+                    }
+                }
+                Stmt::Store { local, .. } => reference(owners, *local, path),
+                Stmt::If { accept, reject, .. } => {
+                    walk(function, accept, path, owners);
+                    walk(function, reject, path, owners);
+                }
+                Stmt::Loop { counter, body, .. } => {
+                    path.push(stmt_key(stmt));
+                    reference(owners, *counter, path);
+                    walk(function, body, path, owners);
+                    path.pop();
+                }
+            }
+        }
+    }
+    let mut owners = vec![None; function.locals.len()];
+    walk(function, &function.body, &mut Vec::new(), &mut owners);
+    let mut private: HashMap<usize, Vec<LocalId>> = HashMap::new();
+    for (index, owner) in owners.iter().enumerate() {
+        if let (Some(&innermost), Ok(index)) = (
+            owner.as_ref().and_then(|path| path.last()),
+            u32::try_from(index),
+        ) {
+            private.entry(innermost).or_default().push(LocalId(index));
+        }
+    }
+    private
 }
 
 /// What makes two expressions compute the same thing: the operation, its
@@ -119,6 +195,7 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
             cse: vec![HashMap::new()],
             sin_cos_args: sin_cos_args(function),
             ranges: Ranges::analyze(function),
+            private_locals: loop_private_locals(function),
         })
     }
 
@@ -176,15 +253,8 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
         };
         // Locals start at zero in every iteration, so no value flows around
         // the point loop.
-        for (local, vars) in function.locals.iter().zip(self.locals.clone()) {
-            let zero = if local.ty.is_floatlike() {
-                self.e.f(0.0)
-            } else {
-                self.e.i(0)
-            };
-            for var in vars {
-                self.e.b.def_var(var, zero);
-            }
+        for index in 0..function.locals.len() {
+            self.define_zero(index);
         }
         let offset = self.e.b.ins().ishl_imm_u(i, 2);
         let data = MemFlagsData::new().with_notrap();
@@ -327,10 +397,42 @@ impl<'a, 'f> FunctionTranslator<'a, 'f> {
                     end,
                     body,
                     ..
-                } => self.translate_loop(*counter, *start, *end, body, mask)?,
+                } => {
+                    self.define_private_locals(stmt_key(stmt));
+                    self.translate_loop(*counter, *start, *end, body, mask)?;
+                }
             }
         }
         Ok(())
+    }
+
+    /// Defines the locals the loop at `key` owns as zero here, before it
+    /// (see [`loop_private_locals`]).
+    fn define_private_locals(&mut self, key: usize) {
+        let Some(private) = self.private_locals.get(&key) else {
+            return;
+        };
+        for local in private.clone() {
+            self.define_zero(local.index());
+        }
+    }
+
+    /// Defines every component of local `index` as zero at this point.
+    fn define_zero(&mut self, index: usize) {
+        let (Some(info), Some(vars)) = (
+            self.function.locals.get(index),
+            self.locals.get(index).cloned(),
+        ) else {
+            return;
+        };
+        let zero = if info.ty.is_floatlike() {
+            self.e.f(0.0)
+        } else {
+            self.e.i(0)
+        };
+        for var in vars {
+            self.e.b.def_var(var, zero);
+        }
     }
 
     /// `translate_block` in a fresh value-numbering scope.
