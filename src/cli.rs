@@ -287,6 +287,12 @@ fn compile(
     output: &Path,
 ) -> Result<(), Failure> {
     use wrinkle_compiler::back::wgsl;
+    if is_source_file(file, output) {
+        return Err(Failure(format!(
+            "error: the output {} is the source file itself: name the shader with -o OUT",
+            output.display()
+        )));
+    }
     let compiled = compile_file(file)?;
     let target = match target {
         TargetArg::Wgsl => wgsl::Target::Wgsl,
@@ -447,6 +453,19 @@ pub(crate) fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
         .write_all(bytes)
         .and_then(|()| stdout.flush())
         .map_err(|e| Failure(format!("error: cannot write output: {e}")))
+}
+
+/// Whether `output` names the source file `source` itself (the same file
+/// by another path included): no command may replace the shader it reads.
+pub fn is_source_file(source: &str, output: &Path) -> bool {
+    if source == "-" || output == Path::new("-") {
+        return false;
+    }
+    let source = Path::new(source);
+    match (output.canonicalize(), source.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => output == source,
+    }
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a

@@ -151,6 +151,12 @@ fn outputs(args: &BakeArgs) -> Result<Vec<(Output, &Path)>, String> {
         if outputs[..k].iter().any(|(_, b)| a == b) {
             return Err(format!("error: {} is given for two maps", a.display()));
         }
+        if crate::cli::is_source_file(&args.file, a) {
+            return Err(format!(
+                "error: the map {} is the source file itself: name it something else",
+                a.display()
+            ));
+        }
         let folder = match a.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),

@@ -233,11 +233,7 @@ fn output_path(args: &PreviewArgs) -> Result<PathBuf, String> {
     };
     // The image must not replace the shader it renders (`preview art.png`
     // of a source named so, or `-o` naming the source).
-    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
-    };
-    if args.file != "-" && same(&output, Path::new(&args.file)) {
+    if crate::cli::is_source_file(&args.file, &output) {
         return Err(format!(
             "error: the output {} is the source file itself: name the image with -o OUT.png",
             output.display()

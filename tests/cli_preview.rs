@@ -190,19 +190,27 @@ fn diagnostics_fail_the_preview() {
     assert!(o.stdout.is_empty());
 }
 
-/// The image never replaces the shader it renders: a source named `*.png`
-/// (whose default output is itself) or `-o` naming the source is refused,
-/// and the source is left as it was.
+/// No command replaces the shader it reads: a preview of a source named
+/// `*.png` (whose default output is itself), or `-o`, a bake map or another
+/// path to the same file naming the source, is refused, and the source is
+/// left as it was (`compile -o` and the bake maps used to overwrite it).
 #[test]
-fn preview_refuses_to_overwrite_its_own_source() {
+fn no_command_overwrites_its_own_source() {
     let dir = std::env::temp_dir().join(format!("wrinkle-cli-self-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
     let source = dir.join("ripple.png");
     std::fs::write(&source, RIPPLE).unwrap();
     let path = source.to_str().unwrap();
+    let roundabout = dir.join("sub/../ripple.png");
+    let roundabout = roundabout.to_str().unwrap();
     for args in [
         vec!["preview", path, "--size", "16"],
         vec!["preview", path, "-o", path, "--size", "16"],
+        vec!["compile", path, "-o", path],
+        vec!["compile", path, "--target", "spv", "-o", roundabout],
+        vec!["bake", path, "--normal-map", path, "--size", "4"],
+        vec!["bake", path, "--height-map", roundabout, "--size", "4"],
+        vec!["bake", path, "--albedo-map", path, "--size", "4"],
     ] {
         let o = wrinkle(&args, None);
         assert_eq!(o.status.code(), Some(1), "{args:?}");
