@@ -163,10 +163,33 @@ pub fn run() -> i32 {
     }
 }
 
+/// Why a source could not be read.
+pub(crate) enum ReadFailure {
+    /// The message to print (the file is missing, unreadable, …).
+    Unreadable(String),
+    /// Refused unread for its size: the compiler's own diagnostic, with its
+    /// location, as text or JSON like any other.
+    TooLarge(wrinkle_compiler::CompileError),
+}
+
+impl From<ReadFailure> for String {
+    fn from(failure: ReadFailure) -> String {
+        match failure {
+            ReadFailure::Unreadable(message) => message,
+            ReadFailure::TooLarge(e) => e.render(),
+        }
+    }
+}
+
+impl From<ReadFailure> for Failure {
+    fn from(failure: ReadFailure) -> Failure {
+        Failure(failure.into())
+    }
+}
+
 /// Reads a source file or standard input (`-`), as bytes, with the name
-/// diagnostics use for it; the error is the message to print. Every
-/// subcommand reads its FILE through this.
-pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
+/// diagnostics use for it. Every subcommand reads its FILE through this.
+pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), ReadFailure> {
     if file == "-" {
         let bytes = read_bounded(std::io::stdin().lock(), "<stdin>", "standard input")?;
         return Ok((bytes, "<stdin>".to_string()));
@@ -176,13 +199,13 @@ pub(crate) fn read_source(file: &str) -> Result<(Vec<u8>, String), String> {
     if let Ok(meta) = std::fs::metadata(path)
         && meta.len() > READ_LIMIT
     {
-        return Err(format!(
-            "error: {file}: source file too large: {} bytes (the limit is 1 MiB)",
-            meta.len()
-        ));
+        return Err(ReadFailure::TooLarge(wrinkle_compiler::source_too_large(
+            file,
+            &format!("{} bytes", meta.len()),
+        )));
     }
-    let opened =
-        std::fs::File::open(path).map_err(|e| format!("error: cannot read {file}: {e}"))?;
+    let opened = std::fs::File::open(path)
+        .map_err(|e| ReadFailure::Unreadable(format!("error: cannot read {file}: {e}")))?;
     Ok((read_bounded(opened, file, file)?, file.to_string()))
 }
 
@@ -194,22 +217,23 @@ const READ_LIMIT: u64 = (wrinkle_compiler::MAX_SOURCE_BYTES as u64) * 4;
 
 /// All of `reader`, refused past [`READ_LIMIT`] bytes; `name` is the
 /// source's name in the message, `what` what could not be read.
-fn read_bounded(reader: impl Read, name: &str, what: &str) -> Result<Vec<u8>, String> {
+fn read_bounded(reader: impl Read, name: &str, what: &str) -> Result<Vec<u8>, ReadFailure> {
     let mut bytes = Vec::new();
     reader
         .take(READ_LIMIT + 1)
         .read_to_end(&mut bytes)
-        .map_err(|e| format!("error: cannot read {what}: {e}"))?;
+        .map_err(|e| ReadFailure::Unreadable(format!("error: cannot read {what}: {e}")))?;
     if bytes.len() as u64 > READ_LIMIT {
-        return Err(format!(
-            "error: {name}: source file too large: more than {READ_LIMIT} bytes (the limit is 1 MiB)"
-        ));
+        return Err(ReadFailure::TooLarge(wrinkle_compiler::source_too_large(
+            name,
+            &format!("more than {READ_LIMIT} bytes"),
+        )));
     }
     Ok(bytes)
 }
 
 fn compile_file(file: &str) -> Result<Compiled, Failure> {
-    let (bytes, name) = read_source(file).map_err(Failure)?;
+    let (bytes, name) = read_source(file)?;
     wrinkle_compiler::compile_bytes(&bytes, &name).map_err(|e| Failure(e.render()))
 }
 
@@ -230,8 +254,12 @@ fn json_escape(s: &str) -> String {
 }
 
 fn check(file: &str, emit: Option<Emit>, format: Format) -> Result<(), Failure> {
-    let (bytes, name) = read_source(file).map_err(Failure)?;
-    match wrinkle_compiler::compile_bytes(&bytes, &name) {
+    let (compiled, name) = match read_source(file) {
+        Ok((bytes, name)) => (wrinkle_compiler::compile_bytes(&bytes, &name), name),
+        Err(ReadFailure::TooLarge(e)) => (Err(e), file.to_string()),
+        Err(failure) => return Err(failure.into()),
+    };
+    match compiled {
         Ok(compiled) => {
             if emit == Some(Emit::Ir) {
                 let text = wrinkle_compiler::ir::print::print_module(&compiled.module);

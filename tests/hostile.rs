@@ -495,6 +495,32 @@ fn an_endless_source_is_refused_after_a_bounded_read() {
     }
 }
 
+/// A file refused unread for its size (over 4 MiB) gets the same located
+/// diagnostic as one the compiler refuses (SPEC §8: every error names the
+/// file, line and column), in text and in JSON; it used to be a bare line.
+#[test]
+fn a_file_too_large_to_read_gets_a_located_diagnostic() {
+    let dir = std::env::temp_dir().join(format!("wrinkle-huge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("huge.bump");
+    std::fs::write(&file, vec![b' '; 5 << 20]).unwrap();
+    let path = file.to_str().unwrap();
+    let text = wrinkle(&["check", path], None);
+    assert_eq!(text.status.code(), Some(1));
+    let rendered = stderr(&text);
+    assert!(
+        rendered.contains("source file too large: 5242880 bytes"),
+        "{rendered}"
+    );
+    assert!(rendered.contains(&format!("--> {path}:1:1")), "{rendered}");
+    let json = wrinkle(&["check", path, "--format", "json"], None);
+    assert_eq!(json.status.code(), Some(1));
+    let line = String::from_utf8_lossy(&json.stdout);
+    assert!(line.contains("\"line\":1,\"column\":1"), "{line}");
+    assert!(line.contains("source file too large"), "{line}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Output that cannot be written (a full device, a closed pipe) is an
 /// error with exit status 1, never a panic (101): standard output for
 /// `check --emit ir`, `check --format json` and `eval`, standard error for

@@ -380,6 +380,21 @@ pub fn compile_bytes(bytes: &[u8], file_name: &str) -> Result<Compiled, CompileE
 ///
 /// `file_name` only names the file in diagnostics. A leading byte-order
 /// mark is ignored. Every problem is a diagnostic in the error, never a panic.
+/// The error for a source over [`MAX_SOURCE_BYTES`] (`size` says how large:
+/// `"5242880 bytes"`), at 1:1 of `file_name`, for callers that refuse a
+/// file before reading it whole, as `compile` itself says it.
+pub fn source_too_large(file_name: &str, size: &str) -> CompileError {
+    let d = Diagnostic::error(
+        format!("source file too large: {size} (the limit is 1 MiB)"),
+        Span::new(0, 0),
+        "this file",
+    );
+    CompileError {
+        diagnostics: vec![d],
+        sources: SourceMap::new(file_name, ""),
+    }
+}
+
 pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> {
     let source = source.strip_prefix('\u{feff}').unwrap_or(source);
     let mut sources = SourceMap::new(file_name, source);
@@ -388,15 +403,10 @@ pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> 
         sources: sources.clone(),
     };
     if source.len() > MAX_SOURCE_BYTES {
-        let d = Diagnostic::error(
-            format!(
-                "source file too large: {} bytes (the limit is 1 MiB)",
-                source.len()
-            ),
-            Span::new(0, 0),
-            "this file",
-        );
-        return Err(fail(vec![d], &SourceMap::new(file_name, "")));
+        return Err(source_too_large(
+            file_name,
+            &format!("{} bytes", source.len()),
+        ));
     }
     let mut base = diag::PRELUDE_BASE;
     let mut prelude_bases = Vec::new();
