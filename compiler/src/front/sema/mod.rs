@@ -11,11 +11,16 @@ pub mod lower;
 pub mod tast;
 pub mod typeck;
 
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests;
+
 use crate::diag::Diagnostic;
 use crate::front::ast::{self, ExprKind, Item};
 use crate::ir::{self, ConstValue, Span, Type};
 use crate::{interp, params};
-use std::collections::HashMap;
+use std::cell::Cell;
+use std::collections::{HashMap, HashSet};
 use tast::{FnId, TFn, VarKind};
 use typeck::{Checker, Context};
 
@@ -46,8 +51,15 @@ pub struct Globals {
     pub fns_by_name: HashMap<String, Vec<FnId>>,
     pub consts: HashMap<String, ConstEntry>,
     pub params: Vec<ir::Param>,
+    /// Name → index in `params`.
+    pub param_index: HashMap<String, usize>,
     /// Every declared param name, known before the params themselves are checked.
-    pub param_names: Vec<String>,
+    pub param_names: HashSet<String>,
+    /// "Did you mean" searches made so far in this compilation
+    /// (bounded by [`typeck::MAX_SUGGESTION_SEARCHES`]).
+    pub suggestion_searches: Cell<usize>,
+    /// Candidate names those searches looked at: the work they did.
+    pub suggestion_candidates: Cell<u64>,
 }
 
 /// The checked program: the overload table and every function's typed body.
@@ -255,6 +267,7 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
         bodies: Vec::new(),
     };
     let mut params: Vec<ir::Param> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
     for pf in files {
         for item in &pf.file.items {
             let Item::Param(p) = item else { continue };
@@ -266,7 +279,7 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                 ));
                 continue;
             }
-            if let Some(prev) = params.iter().find(|q| q.name == p.name.name) {
+            if let Some(prev) = index.get(&p.name.name).and_then(|&i| params.get(i)) {
                 diags.push(
                     Diagnostic::error(
                         format!("param `{}` is declared twice", p.name.name),
@@ -370,6 +383,7 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                 }
                 range = Some((l, h));
             }
+            index.insert(p.name.name.clone(), params.len());
             params.push(ir::Param {
                 name: p.name.name.clone(),
                 ty,
@@ -380,14 +394,25 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
         }
     }
     globals.params = params;
+    globals.param_index = index;
+}
+
+/// The functions of the program, `decls[id]` declaring `globals.fns[id]`.
+struct Collected<'a> {
+    decls: Vec<&'a ast::FnDecl>,
+    /// A user function shadows a prelude one with another return type
+    /// (reported): prelude bodies calling it may then fail to check, with
+    /// errors in code the user never wrote.
+    shadow_conflict: bool,
 }
 
 fn collect_fns<'a>(
     files: &'a [ParsedFile<'a>],
     globals: &mut Globals,
     diags: &mut Vec<Diagnostic>,
-) -> Vec<&'a ast::FnDecl> {
+) -> Collected<'a> {
     let mut decls: Vec<&ast::FnDecl> = Vec::new();
+    let mut shadow_conflict = false;
     // User functions first, so a prelude function of the same signature is shadowed.
     for pass_prelude in [false, true] {
         for pf in files.iter().filter(|f| f.is_prelude == pass_prelude) {
@@ -421,6 +446,15 @@ fn collect_fns<'a>(
                             )
                             .with_help("overloads must differ in their parameter types"),
                         );
+                    } else if let (Some(user), true) = (decls.get(prev), pf.is_prelude)
+                        && user.ret.ty != f.ret.ty
+                    {
+                        // The user's function replaces this one inside the
+                        // prelude too, where its callers expect this return
+                        // type: report it here, at the user's definition,
+                        // whether or not any of those callers is used.
+                        shadow_conflict = true;
+                        diags.push(shadow_return_mismatch(user, f, &params));
                     }
                     continue;
                 }
@@ -441,7 +475,38 @@ fn collect_fns<'a>(
             }
         }
     }
-    decls
+    Collected {
+        decls,
+        shadow_conflict,
+    }
+}
+
+/// A user function `user` with the signature of the prelude's `prelude` but
+/// another return type (docs/language.md §4: it would replace the prelude's
+/// everywhere, the prelude's own callers included).
+fn shadow_return_mismatch(
+    user: &ast::FnDecl,
+    prelude: &ast::FnDecl,
+    params: &[Type],
+) -> Diagnostic {
+    let name = &user.name.name;
+    let sig = format!("{name}({})", type_list(params));
+    let (mine, theirs) = (user.ret.ty, prelude.ret.ty);
+    Diagnostic::error(
+        format!(
+            "`{sig} -> {mine}` shadows the prelude's `{sig} -> {theirs}`, which returns a different type"
+        ),
+        user.ret.span,
+        format!("the prelude's `{sig}` returns `{theirs}`"),
+    )
+    .with_secondary(user.name.span, "same name and parameter types as a prelude function")
+    .with_note(format!(
+        "a function with a prelude function's name and parameter types replaces it \
+         everywhere, inside the prelude too, where calls to it expect a `{theirs}`"
+    ))
+    .with_help(format!(
+        "rename it to add a new function, or make it return `{theirs}`"
+    ))
 }
 
 fn check_body(
@@ -581,9 +646,21 @@ fn check_recursion(
 
 /// Analyses the parsed files and lowers the entry points.
 pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Vec<Diagnostic>> {
+    analyse_with(files, user_span, &mut Globals::default())
+}
+
+/// [`analyse`] into `globals`, which start empty (tests read the work
+/// counters left in them).
+fn analyse_with(
+    files: &[ParsedFile<'_>],
+    user_span: Span,
+    globals: &mut Globals,
+) -> Result<Analysed, Vec<Diagnostic>> {
     let mut diags = Vec::new();
-    let mut globals = Globals::default();
-    let decls = collect_fns(files, &mut globals, &mut diags);
+    let Collected {
+        decls,
+        shadow_conflict,
+    } = collect_fns(files, globals, &mut diags);
     globals.param_names = files
         .iter()
         .filter(|f| !f.is_prelude)
@@ -593,16 +670,25 @@ pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Ve
             _ => None,
         })
         .collect();
-    fold_consts(files, &mut globals, &mut diags);
-    check_params(files, &mut globals, &mut diags);
+    fold_consts(files, globals, &mut diags);
+    check_params(files, globals, &mut diags);
     let mut bodies = Vec::with_capacity(decls.len());
     let mut calls = Vec::with_capacity(decls.len());
-    for decl in &decls {
-        let (body, c) = check_body(&globals, decl, &mut diags);
+    for (id, decl) in decls.iter().enumerate() {
+        let from_prelude = globals.fns.get(id).is_some_and(|d| d.from_prelude);
+        if shadow_conflict && from_prelude {
+            // The conflict is reported at the user's definition; the errors
+            // it causes in prelude bodies would only point at hidden code.
+            let (body, c) = check_body(globals, decl, &mut Vec::new());
+            bodies.push(body);
+            calls.push(c);
+            continue;
+        }
+        let (body, c) = check_body(globals, decl, &mut diags);
         bodies.push(body);
         calls.push(c);
     }
-    check_recursion(&globals, &calls, &mut diags);
+    check_recursion(globals, &calls, &mut diags);
 
     let entry = |name: &str, ret: Type| -> Result<Option<FnId>, Diagnostic> {
         let ids = globals.fns_by_name.get(name).cloned().unwrap_or_default();
@@ -707,7 +793,7 @@ pub fn analyse(files: &[ParsedFile<'_>], user_span: Span) -> Result<Analysed, Ve
         None => None,
     };
     Ok(Analysed {
-        params: globals.params,
+        params: std::mem::take(&mut globals.params),
         height: height_fn,
         albedo: albedo_fn,
     })

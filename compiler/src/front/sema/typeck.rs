@@ -7,11 +7,12 @@
 use super::builtins::{self, ArgInfo, Callee, Sig};
 use super::tast::*;
 use super::{ConstEntry, Globals};
-use crate::diag::{Diagnostic, suggest};
+use crate::diag::{self, Diagnostic};
 use crate::front::ast::{self, AssignOp, BinOp, Block, ExprKind, Stmt, UnOp};
 use crate::interp::{self, Value};
 use crate::ir::{BinaryOp, ConstValue, Literal, Span, Type, UnaryOp};
 use crate::numeric;
+use std::collections::HashMap;
 
 /// A checked expression and, when it is a constant expression of int
 /// literals, its int value (SPEC §2's int-literal rule: where a float is
@@ -67,7 +68,14 @@ pub struct Checker<'g> {
     g: &'g Globals,
     pub diags: Vec<Diagnostic>,
     pub vars: Vec<VarInfo>,
+    /// The bindings of each open scope, outermost first, in declaration
+    /// order (the order "did you mean" candidates are offered in).
     scopes: Vec<Vec<(String, VarId)>>,
+    /// Name → its bindings in the open scopes, innermost last, each with
+    /// the depth of its scope: resolving a name or spotting a duplicate is
+    /// one hash lookup, not a scan of every binding in scope (which made
+    /// N unknown names among N lets quadratic).
+    bindings: HashMap<String, Vec<(usize, VarId)>>,
     ret: Type,
     ctx: Context,
     /// Calls to user functions made by this body, for the recursion check.
@@ -150,6 +158,50 @@ fn fold_int_call(callee: Callee, args: &[i32]) -> Option<i32> {
     }
 }
 
+/// How many "did you mean" searches one compilation makes.
+///
+/// A search compares the unknown name with every candidate in scope (an
+/// edit distance each), so searching for every error made a report of N
+/// unknown names among N names quadratic: 20,000 `let aI = zz;` took 55 s,
+/// 8,000 calls of an unknown function among 8,000 functions 12 s. Counting
+/// the same unknown name once would not do (N different typos cost the
+/// same), and bounding the candidates would drop the right one. Instead only
+/// the first searches run: a report renders only its first
+/// [`diag::MAX_RENDERED`] diagnostics (JSON output carries no help at all),
+/// so with this many every unknown name that is shown still gets its
+/// suggestion, and the work is at most this many passes over the names.
+pub const MAX_SUGGESTION_SEARCHES: usize = diag::MAX_RENDERED;
+
+/// [`diag::suggest`] for an unknown name, within the compilation's budget of
+/// [`MAX_SUGGESTION_SEARCHES`] (counted in `g`, which every checker of one
+/// compilation shares; errors are reported in the order they are found).
+fn suggest<'a>(
+    g: &Globals,
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let searches = g.suggestion_searches.get();
+    if searches >= MAX_SUGGESTION_SEARCHES {
+        return None;
+    }
+    g.suggestion_searches.set(searches + 1);
+    // `diag::suggest` accepts an edit distance of at most a third of the
+    // name's length, and the distance is at least the difference in
+    // length: candidates further apart in length cannot win, so skip them
+    // before paying for their edit distance.
+    let len = name.chars().count();
+    let limit = len / 3;
+    let mut examined: u64 = 0;
+    let near = candidates
+        .into_iter()
+        .inspect(|_| examined += 1)
+        .filter(|c| c.chars().count().abs_diff(len) <= limit);
+    let found = diag::suggest(name, near);
+    g.suggestion_candidates
+        .set(g.suggestion_candidates.get().saturating_add(examined));
+    found
+}
+
 impl<'g> Checker<'g> {
     pub fn new(g: &'g Globals, ret: Type, ctx: Context) -> Self {
         Checker {
@@ -157,6 +209,7 @@ impl<'g> Checker<'g> {
             diags: Vec::new(),
             vars: Vec::new(),
             scopes: vec![Vec::new()],
+            bindings: HashMap::new(),
             ret,
             ctx,
             calls: Vec::new(),
@@ -172,11 +225,14 @@ impl<'g> Checker<'g> {
     /// Declares a binding in the innermost scope, reporting a duplicate.
     pub fn declare(&mut self, name: &ast::Ident, ty: Type, kind: VarKind) -> VarId {
         let id = self.vars.len();
-        if let Some(&(_, prev)) = self
-            .scopes
-            .last()
-            .and_then(|s| s.iter().find(|(n, _)| *n == name.name))
-        {
+        let depth = self.scopes.len();
+        let same_block = self
+            .bindings
+            .get(&name.name)
+            .and_then(|b| b.last())
+            .filter(|&&(d, _)| d == depth)
+            .map(|&(_, prev)| prev);
+        if let Some(prev) = same_block {
             let prev_span = self.vars.get(prev).map(|v| v.span).unwrap_or(name.span);
             self.err(
                 Diagnostic::error(
@@ -196,28 +252,29 @@ impl<'g> Checker<'g> {
         });
         if let Some(scope) = self.scopes.last_mut() {
             scope.push((name.name.clone(), id));
+            self.bindings
+                .entry(name.name.clone())
+                .or_default()
+                .push((depth, id));
         }
         id
     }
 
     fn lookup_var(&self, name: &str) -> Option<VarId> {
-        self.scopes
-            .iter()
-            .rev()
-            .flat_map(|s| s.iter().rev())
-            .find(|(n, _)| n == name)
+        self.bindings
+            .get(name)
+            .and_then(|b| b.last())
             .map(|&(_, id)| id)
     }
 
-    fn visible_names(&self) -> Vec<String> {
-        let mut names: Vec<String> = self
-            .scopes
+    /// Every name a value may be read from here: locals (outermost first),
+    /// consts, params.
+    fn visible_names(&self) -> impl Iterator<Item = &str> {
+        self.scopes
             .iter()
-            .flat_map(|s| s.iter().map(|(n, _)| n.clone()))
-            .collect();
-        names.extend(self.g.consts.keys().cloned());
-        names.extend(self.g.params.iter().map(|p| p.name.clone()));
-        names
+            .flat_map(|s| s.iter().map(|(n, _)| n.as_str()))
+            .chain(self.g.consts.keys().map(String::as_str))
+            .chain(self.g.params.iter().map(|p| p.name.as_str()))
     }
 
     // ----- coercions ------------------------------------------------------
@@ -385,7 +442,7 @@ impl<'g> Checker<'g> {
             );
             return Checked::error(span);
         }
-        if let Some(index) = self.g.params.iter().position(|p| p.name == id.name) {
+        if let Some(&index) = self.g.param_index.get(&id.name) {
             if self.ctx == Context::Constant {
                 self.err(
                     Diagnostic::error(
@@ -417,8 +474,7 @@ impl<'g> Checker<'g> {
             span,
             "not found",
         );
-        let names = self.visible_names();
-        if let Some(s) = suggest(&id.name, names.iter().map(String::as_str)) {
+        if let Some(s) = suggest(self.g, &id.name, self.visible_names()) {
             d = d.with_help(format!("did you mean `{s}`?"));
         } else if self.g.fns_by_name.contains_key(&id.name)
             || builtins::builtin_sigs(&id.name).is_some()
@@ -734,9 +790,11 @@ impl<'g> Checker<'g> {
                 callee.span,
                 "not a builtin or a function of this file",
             );
-            let mut names: Vec<&str> = builtins::builtin_names().collect();
-            names.extend(self.g.fns_by_name.keys().map(String::as_str));
-            if let Some(s) = suggest(&callee.name, names) {
+            let g = self.g;
+            let names = builtins::builtin_names()
+                .map(|n| -> &'g str { n })
+                .chain(g.fns_by_name.keys().map(String::as_str));
+            if let Some(s) = suggest(g, &callee.name, names) {
                 d = d.with_help(format!("did you mean `{s}`?"));
             }
             self.err(d);
@@ -999,7 +1057,14 @@ impl<'g> Checker<'g> {
     }
 
     pub fn pop_scope(&mut self) {
-        self.scopes.pop();
+        for (name, _) in self.scopes.pop().unwrap_or_default().iter().rev() {
+            if let Some(b) = self.bindings.get_mut(name) {
+                b.pop();
+                if b.is_empty() {
+                    self.bindings.remove(name);
+                }
+            }
+        }
     }
 
     pub fn block(&mut self, b: &Block) -> Vec<TStmt> {
@@ -1102,7 +1167,7 @@ impl<'g> Checker<'g> {
     ) -> Option<TStmt> {
         let rhs = self.expr(value);
         let Some(var) = self.lookup_var(&target.name) else {
-            let what = if self.g.params.iter().any(|p| p.name == target.name) {
+            let what = if self.g.param_index.contains_key(&target.name) {
                 Some("params are read-only")
             } else if self.g.consts.contains_key(&target.name) {
                 Some("consts cannot be assigned")
