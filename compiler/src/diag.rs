@@ -124,6 +124,43 @@ pub struct SourceFile {
     pub text: String,
     /// Offset of this file's first byte in the virtual span space.
     pub base: u32,
+    /// The byte offset where each line starts, and whether the line is
+    /// ASCII (its columns are then byte offsets): a diagnostic's line and
+    /// column are a binary search, not a scan from the top of the file
+    /// (JSON output of 20,000 errors took a second on that scan).
+    lines: Vec<(usize, bool)>,
+}
+
+impl SourceFile {
+    pub fn new(name: &str, text: &str, base: u32) -> Self {
+        let mut lines = Vec::new();
+        let mut start = 0;
+        for line in text.split_inclusive('\n') {
+            lines.push((start, line.is_ascii()));
+            start += line.len();
+        }
+        if lines.is_empty() || text.ends_with('\n') {
+            lines.push((start, true));
+        }
+        SourceFile {
+            name: name.to_string(),
+            text: text.to_string(),
+            base,
+            lines,
+        }
+    }
+
+    /// 1-based line and column (in characters) of byte `offset`.
+    fn line_col(&self, offset: usize) -> Option<(usize, usize)> {
+        let line = self.lines.partition_point(|&(start, _)| start <= offset);
+        let &(start, ascii) = self.lines.get(line.checked_sub(1)?)?;
+        let column = if ascii {
+            offset - start
+        } else {
+            self.text.get(start..offset)?.chars().count()
+        };
+        Some((line, column + 1))
+    }
 }
 
 /// The files spans can point into: the user's, then the prelude's.
@@ -142,11 +179,7 @@ impl SourceMap {
 
     /// Adds a file whose spans start at `base`.
     pub fn add(&mut self, name: &str, text: &str, base: u32) {
-        self.files.push(SourceFile {
-            name: name.to_string(),
-            text: text.to_string(),
-            base,
-        });
+        self.files.push(SourceFile::new(name, text, base));
     }
 
     /// The file a span points into and the span relative to that file.
@@ -184,10 +217,9 @@ impl SourceMap {
     pub fn line_col(&self, span: Span) -> Option<(String, usize, usize)> {
         let (index, range) = self.locate(span)?;
         let file = self.files.get(index)?;
-        let before = file.text.get(..range.start)?;
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-        let col = before.get(line_start..)?.chars().count() + 1;
+        // An offset inside a character is no place (as before).
+        file.text.get(..range.start)?;
+        let (line, col) = file.line_col(range.start)?;
         Some((file.name.clone(), line, col))
     }
 }
@@ -353,6 +385,35 @@ pub fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {
+    /// The indexed line and column agree with counting from the top of the
+    /// file (the old way), at every byte offset of texts with multi-byte
+    /// characters, CRLF, empty lines and no final newline.
+    #[test]
+    fn indexed_line_columns_match_a_scan_from_the_top() {
+        fn scan(text: &str, offset: usize) -> Option<(usize, usize)> {
+            let before = text.get(..offset)?;
+            let line = before.matches('\n').count() + 1;
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+            Some((line, before.get(line_start..)?.chars().count() + 1))
+        }
+        for text in [
+            "",
+            "\n",
+            "abc",
+            "abc\n",
+            "a\r\nbé\n\n→ x\ny",
+            "é",
+            "\n\nλ = 1;\n  μ\n",
+        ] {
+            let map = SourceMap::new("t.bump", text);
+            for offset in 0..=text.len() {
+                let span = Span::new(offset, offset);
+                let got = map.line_col(span).map(|(_, l, c)| (l, c));
+                assert_eq!(got, scan(text, offset), "{text:?} at {offset}");
+            }
+        }
+    }
+
     use super::*;
 
     #[test]
