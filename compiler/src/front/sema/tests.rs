@@ -95,6 +95,22 @@ fn unknown_names_cost_linear_work_in_suggestions() {
     }
 }
 
+/// An edit distance costs the product of the two lengths, so a name past
+/// `MAX_SUGGESTED_NAME_BYTES` gets no search at all: a 520,000-character
+/// unknown name next to its 520,000-character neighbour hung `check`.
+#[test]
+fn a_very_long_unknown_name_is_not_searched_for() {
+    let long = "a".repeat(20_000);
+    let src =
+        format!("fn height(u: float, v: float) -> float {{ let {long} = 1.0; return {long}x; }}");
+    let (diags, _, work) = analyse_counting(&src);
+    assert_eq!(diags.len(), 1);
+    assert_eq!(work, 0, "a search ran over the long name");
+    let short = height_with("let value = u; let w = valu;");
+    let (_, _, work) = analyse_counting(&short);
+    assert!(work > 0, "short names must still be searched for");
+}
+
 #[test]
 fn the_first_unknown_names_of_a_report_keep_their_suggestions() {
     let n = 3 * MAX_SUGGESTION_SEARCHES;

@@ -172,6 +172,10 @@ fn fold_int_call(callee: Callee, args: &[i32]) -> Option<i32> {
 /// suggestion, and the work is at most this many passes over the names.
 pub const MAX_SUGGESTION_SEARCHES: usize = diag::MAX_RENDERED;
 
+/// The longest unknown name that gets a "did you mean" search; candidates
+/// are then at most a third longer, so one comparison is bounded too.
+pub const MAX_SUGGESTED_NAME_BYTES: usize = 64;
+
 /// [`diag::suggest`] for an unknown name, within the compilation's budget of
 /// [`MAX_SUGGESTION_SEARCHES`] (counted in `g`, which every checker of one
 /// compilation shares; errors are reported in the order they are found).
@@ -181,7 +185,10 @@ fn suggest<'a>(
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<&'a str> {
     let searches = g.suggestion_searches.get();
-    if searches >= MAX_SUGGESTION_SEARCHES {
+    // An edit distance costs the product of the two lengths: a 520,000-
+    // character unknown name against its 520,000-character neighbour hung
+    // `check` (audit). Nobody mistypes a name that long.
+    if searches >= MAX_SUGGESTION_SEARCHES || name.len() > MAX_SUGGESTED_NAME_BYTES {
         return None;
     }
     g.suggestion_searches.set(searches + 1);
