@@ -109,6 +109,16 @@ fn an_obj_without_uvs_is_a_clear_error() {
     assert!(matches!(obj("# nothing\n"), Err(MeshError::Invalid(_))));
 }
 
+/// A mesh path that never ends (a device) is refused after a bounded read;
+/// `--mesh /dev/zero` read 8 GB before aborting.
+#[cfg(unix)]
+#[test]
+fn an_endless_mesh_file_is_refused_after_a_bounded_read() {
+    let err = MeshSurface::from_obj_path(std::path::Path::new("/dev/zero")).unwrap_err();
+    assert!(matches!(err, MeshError::Obj(_)));
+    assert!(err.to_string().contains("larger than 256 MiB"), "{err}");
+}
+
 #[test]
 fn a_ray_hit_interpolates_the_frame_and_uv() {
     let quad = MeshSurface::from_obj_path(&asset("quad.obj")).unwrap();

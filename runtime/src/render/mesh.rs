@@ -60,6 +60,9 @@ impl fmt::Display for MeshError {
 
 impl std::error::Error for MeshError {}
 
+/// The largest OBJ file read (about four million triangles).
+pub const MAX_OBJ_BYTES: u64 = 256 << 20;
+
 /// Subdivision stops before the mesh would exceed this many triangles.
 pub const MAX_SUBDIVIDED_TRIANGLES: usize = 1 << 21;
 
@@ -81,12 +84,25 @@ fn load_options() -> tobj::LoadOptions {
 }
 
 impl MeshSurface {
-    /// Loads an OBJ file (materials are ignored).
+    /// Loads an OBJ file (materials are ignored) of at most
+    /// [`MAX_OBJ_BYTES`].
     pub fn from_obj_path(path: &Path) -> Result<MeshSurface, MeshError> {
+        use std::io::Read;
         let name = path.display().to_string();
-        let (models, _materials) = tobj::load_obj(path, &load_options())
+        let file = std::fs::File::open(path).map_err(|e| MeshError::Obj(format!("{name}: {e}")))?;
+        // Bounded, so a device or an endless pipe (`--mesh /dev/zero`, which
+        // took 8 GB before aborting) is refused instead of read forever.
+        let mut bytes = Vec::new();
+        file.take(MAX_OBJ_BYTES + 1)
+            .read_to_end(&mut bytes)
             .map_err(|e| MeshError::Obj(format!("{name}: {e}")))?;
-        Self::from_models(&models, &name)
+        if bytes.len() as u64 > MAX_OBJ_BYTES {
+            return Err(MeshError::Obj(format!(
+                "{name}: larger than {} MiB, the most an OBJ mesh may be",
+                MAX_OBJ_BYTES >> 20
+            )));
+        }
+        Self::from_obj_reader(&mut std::io::Cursor::new(bytes), &name)
     }
 
     /// Loads OBJ text from a reader; `name` labels errors. `mtllib` lines are
