@@ -486,14 +486,24 @@ pub(crate) fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
 /// Whether `output` names the source file `source` itself (the same file
 /// by another path included): no command may replace the shader it reads.
 pub fn is_source_file(source: &str, output: &Path) -> bool {
-    if source == "-" || output == Path::new("-") {
-        return false;
-    }
-    let source = Path::new(source);
-    match (output.canonicalize(), source.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => output == source,
-    }
+    source != "-" && output != Path::new("-") && same_file(Path::new(source), output)
+}
+
+/// Whether two paths name the same file: the same path, or (when both
+/// exist) the same file through `./`, `..` or a link. A path that does not
+/// exist yet is compared with its folder resolved, so `a.png` and
+/// `./a.png` are one output even before either is written.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let resolved = |p: &Path| {
+        p.canonicalize().ok().or_else(|| {
+            let folder = match p.parent() {
+                Some(f) if !f.as_os_str().is_empty() => f,
+                _ => Path::new("."),
+            };
+            Some(folder.canonicalize().ok()?.join(p.file_name()?))
+        })
+    };
+    a == b || matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a

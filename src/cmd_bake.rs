@@ -148,7 +148,10 @@ fn outputs(args: &BakeArgs) -> Result<Vec<(Output, &Path)>, String> {
         );
     }
     for (k, (_, a)) in outputs.iter().enumerate() {
-        if outputs[..k].iter().any(|(_, b)| a == b) {
+        if outputs[..k]
+            .iter()
+            .any(|(_, b)| crate::cli::same_file(a, b))
+        {
             return Err(format!("error: {} is given for two maps", a.display()));
         }
         if crate::cli::is_source_file(&args.file, a) {

@@ -167,6 +167,10 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
     std::fs::write(&bad, "fn height(u: float) -> float { return u }").unwrap();
     let n = dir.join("n.png");
     let n = text(&n);
+    // The same file by another path (it was baked twice, one map lost).
+    let n_again = dir.join("sub/../n.png");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let n_again = text(&n_again);
     let missing = dir.join("no/such/folder/n.png");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["bake", &file], "nothing to bake"),
@@ -178,6 +182,10 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
         (vec!["bake", &file, "--height-map", "h.tiff"], ".exr"),
         (
             vec!["bake", &file, "--normal-map", n, "--albedo-map", n],
+            "two maps",
+        ),
+        (
+            vec!["bake", &file, "--normal-map", n, "--height-map", n_again],
             "two maps",
         ),
         (
@@ -208,7 +216,10 @@ fn user_errors_exit_with_status_1_and_leave_nothing() {
     let o = bake(&file, &["--convention", "sideways", "--normal-map", n]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("sideways"), "{}", stderr(&o));
-    assert_eq!(entries(&dir), ["bad.bump", "flat.bump", "shader.bump"]);
+    assert_eq!(
+        entries(&dir),
+        ["bad.bump", "flat.bump", "shader.bump", "sub"]
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
