@@ -240,11 +240,17 @@ fn nesting_across_calls_is_limited_and_the_deepest_program_runs_everywhere() {
             "eval {backend}"
         );
     }
-    for target in ["wgsl", "glsl", "hlsl", "msl", "spv"] {
+    for target in ["glsl", "hlsl", "msl", "spv"] {
         let path = out(&format!("deep.{target}"));
         let o = wrinkle(&["compile", file, "--target", target, "-o", &path], None);
         assert!(o.status.success(), "compile {target}: {}", stderr(&o));
     }
+    // WGSL itself allows 127 nested blocks: a clear error, and no file.
+    let path = out("deep.wgsl");
+    let o = wrinkle(&["compile", file, "--target", "wgsl", "-o", &path], None);
+    assert_eq!(o.status.code(), Some(1), "compile wgsl: {}", stderr(&o));
+    assert!(stderr(&o).contains("past the 127"), "{}", stderr(&o));
+    assert!(!std::path::Path::new(&path).exists());
     let o = wrinkle(
         &["bake", file, "--size", "4", "--normal-map", &out("n.png")],
         None,

@@ -424,6 +424,28 @@ fn the_header_names_each_params_wgsl_field() {
     assert!(!glsl.contains("WGSL field"), "{glsl}");
 }
 
+/// WGSL allows 127 nested blocks in a function; a program nesting deeper
+/// (legal in the language, whose limit is 256, and for the CPU back ends)
+/// is an error naming the limit, not a module naga's own parser refuses.
+#[test]
+fn nesting_past_wgsl_limit_is_an_error_not_an_unparsable_module() {
+    // Two functions of `half` nested `if`s each, one inlined into the other.
+    let source = |half: usize| {
+        let (open, close) = ("if u < 1000.0 { ".repeat(half), "} ".repeat(half));
+        format!(
+            "fn g(u: float) -> float {{ var y = 0.0; {open} y = u; {close} return y; }}\n\
+             fn height(u: float, v: float) -> float {{ var x = 0.0; {open} x = g(u); {close} return x; }}"
+        )
+    };
+    let shallow = wrinkle_compiler::compile(&source(50), "ok.bump").unwrap();
+    let text = wgsl::write_wgsl(&shallow.module, &Options::default()).unwrap();
+    naga::front::wgsl::parse_str(&text).unwrap();
+    let deep = wrinkle_compiler::compile(&source(70), "deep.bump").unwrap();
+    let err = wgsl::write(&deep.module, Target::Wgsl, &Options::default()).unwrap_err();
+    assert!(matches!(err, WgslError::Unsupported { .. }), "{err}");
+    assert!(err.to_string().contains("past the 127"), "{err}");
+}
+
 #[test]
 fn locals_cannot_take_exported_names() {
     let mut module = minimal_module();

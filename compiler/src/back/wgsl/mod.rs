@@ -493,6 +493,27 @@ fn describe_value(value: &ir::ConstValue) -> String {
     }
 }
 
+/// WGSL's limit on nested brace-enclosed statements in a function (WGSL
+/// §2.4 "Limits"), which naga's and Tint's parsers enforce.
+pub const WGSL_MAX_BRACE_NESTING: usize = 127;
+
+/// The deepest `{` nesting of WGSL text that naga wrote (no comments or
+/// strings hold braces there).
+fn brace_depth(text: &str) -> usize {
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    for byte in text.bytes() {
+        match byte {
+            b'{' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    deepest
+}
+
 /// The names naga's WGSL writer gives the members of the params struct, in
 /// declaration order: its namer changes some (`loop` → `loop_`, `x_1` →
 /// `x_1_`, `__x` → `_x`, and a clash then gets `_1`), so host code that
@@ -707,6 +728,17 @@ fn write_on_this_thread(
                 naga::back::wgsl::WriterFlags::empty(),
             )
             .map_err(|e| failed(&e))?;
+            let depth = brace_depth(&text);
+            if depth > WGSL_MAX_BRACE_NESTING {
+                return Err(WgslError::Unsupported {
+                    message: format!(
+                        "the shader nests {depth} blocks deep in WGSL, past the {WGSL_MAX_BRACE_NESTING} \
+                         that WGSL allows in a function (naga's and browsers' parsers refuse it): \
+                         nested `if`s and `for` loops count, across inlined calls; flatten the \
+                         deepest nesting (the CPU back ends have no such limit)"
+                    ),
+                });
+            }
             let surface = ["uv"];
             let normal = ["n", "dpdu", "dpdv", "uv"];
             rename::canonical_argument_names(
