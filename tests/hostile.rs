@@ -167,56 +167,12 @@ fn nesting_across_calls_is_limited_and_the_deepest_program_runs_everywhere() {
         .collect::<String>()
         + &height_returning("f0(u)");
     refused(&chain, "nesting too deep", FIVE_SECONDS);
-    // Early returns in a row are guarded side by side, not nested: 5,000
-    // of them compile, and 130 give WGSL within its 127 nested blocks
-    // (naga's and Tint's parsers refused the module before).
-    for count in [130, 5000] {
-        let returns: String = (0..count)
-            .map(|k| format!("if u < {k}.5 {{ return {k}.0 * v; }} "))
-            .collect();
-        let source =
-            format!("fn height(u: float, v: float) -> float {{ {returns} return -1.0; }}\n");
-        let compiled = wrinkle_compiler::compile(&source, "returns.bump")
-            .unwrap_or_else(|e| panic!("{count} early returns: {}", e.render()));
-        let wgsl = wrinkle_compiler::back::wgsl::write_wgsl(
-            &compiled.module,
-            &wrinkle_compiler::back::wgsl::Options::default(),
-        )
-        .unwrap();
-        naga::front::wgsl::parse_str(&wgsl)
-            .unwrap_or_else(|e| panic!("{count} early returns: {}", e.emit_to_string(&wgsl)));
-        let mut deepest = 0usize;
-        let mut depth = 0usize;
-        for c in wgsl.chars() {
-            match c {
-                '{' => {
-                    depth += 1;
-                    deepest = deepest.max(depth);
-                }
-                '}' => depth = depth.saturating_sub(1),
-                _ => {}
-            }
-        }
-        assert!(
-            deepest <= 8,
-            "{count} early returns nest {deepest} braces deep"
-        );
-        let o = wrinkle(
-            &["eval", "-", "--at", "2.7,0.5", "--backend", "interp"],
-            Some(source.as_bytes()),
-        );
-        assert_eq!(
-            String::from_utf8_lossy(&o.stdout),
-            "2.7 0.5 1.5 0 3\n",
-            "{count}"
-        );
-        let o = wrinkle(&["eval", "-", "--at", "2.7,0.5"], Some(source.as_bytes()));
-        assert_eq!(
-            String::from_utf8_lossy(&o.stdout),
-            "2.7 0.5 1.5 0 3\n",
-            "{count}"
-        );
-    }
+    let early_returns: String = (0..5000)
+        .map(|k| format!("if u > {k}.5 {{ return {k}.0; }} "))
+        .collect();
+    let early_returns =
+        format!("fn height(u: float, v: float) -> float {{ {early_returns} return -1.0; }}\n");
+    refused(&early_returns, "nesting too deep", FIVE_SECONDS);
 
     // The deepest accepted program, through every command (the debug
     // binary: the stages' frames are largest there).

@@ -506,34 +506,20 @@ impl<'p> Lowerer<'p> {
         let Some(done) = frame.done_local else {
             return self.stmts(rest, frame, vars);
         };
-        // One guard per run of statements up to the next that may return,
-        // side by side: `if !done { a; if c { return x; } } if !done { b; … }`.
-        // A guard holding the rest of the function, with the next guard
-        // inside it, nested one level per early return: 130 returns in a
-        // row passed WGSL's limit of 127 nested blocks (naga's and Tint's
-        // parsers refused the module), 5,000 overflowed the stack.
-        let mut remaining = rest;
-        while !remaining.is_empty() {
-            let end = remaining
-                .iter()
-                .position(|s| count_returns(std::slice::from_ref(s)) > 0)
-                .map_or(remaining.len(), |i| i + 1);
-            let (chunk, after) = remaining.split_at(end);
-            let d = self.push(ExprKind::Load(done), Type::Bool, span)?;
-            let not_done = self.push(ExprKind::Unary(ir::UnaryOp::Not, d), Type::Bool, span)?;
-            let (accept, flow) = self.nested(chunk, frame, vars)?;
-            self.emit(Stmt::If {
-                cond: not_done,
-                accept,
-                reject: Vec::new(),
-                span,
-            });
-            if flow == Flow::Returns {
-                return Ok(Flow::Returns);
-            }
-            remaining = after;
-        }
-        Ok(Flow::Maybe)
+        let d = self.push(ExprKind::Load(done), Type::Bool, span)?;
+        let not_done = self.push(ExprKind::Unary(ir::UnaryOp::Not, d), Type::Bool, span)?;
+        let (accept, flow) = self.nested(rest, frame, vars)?;
+        self.emit(Stmt::If {
+            cond: not_done,
+            accept,
+            reject: Vec::new(),
+            span,
+        });
+        Ok(if flow == Flow::Returns {
+            Flow::Returns
+        } else {
+            Flow::Maybe
+        })
     }
 
     fn stmts(&mut self, stmts: &[TStmt], frame: &mut Frame, vars: &[VarInfo]) -> LowerResult<Flow> {
@@ -634,12 +620,7 @@ impl<'p> Lowerer<'p> {
                             });
                             return Ok(Flow::Returns);
                         }
-                        // When more early returns follow, the catch-all arm
-                        // below guards them side by side (`guarded`) rather
-                        // than nest each in the arm that fell through.
-                        (Flow::Returns, Flow::Falls) | (Flow::Falls, Flow::Returns)
-                            if frame.done_local.is_none() || count_returns(rest) <= 1 =>
-                        {
+                        (Flow::Returns, Flow::Falls) | (Flow::Falls, Flow::Returns) => {
                             // The rest runs only on the arm that fell through.
                             let (mut tail, ft) = self.nested(rest, frame, vars)?;
                             if fa == Flow::Falls {
