@@ -173,6 +173,22 @@ fn nesting_across_calls_is_limited_and_the_deepest_program_runs_everywhere() {
     let early_returns =
         format!("fn height(u: float, v: float) -> float {{ {early_returns} return -1.0; }}\n");
     refused(&early_returns, "nesting too deep", FIVE_SECONDS);
+    // 130 early returns nest the statements after each inside its guard:
+    // past WGSL's 127 blocks, a clear error rather than WGSL that naga's
+    // and browsers' parsers refuse; the CPU back ends take it.
+    let returns: String = (0..130)
+        .map(|k| format!("if u < {k}.5 {{ return {k}.0 * v; }} "))
+        .collect();
+    let returns = format!("fn height(u: float, v: float) -> float {{ {returns} return -1.0; }}\n");
+    let compiled = wrinkle_compiler::compile(&returns, "returns.bump").unwrap();
+    let err = wrinkle_compiler::back::wgsl::write_wgsl(
+        &compiled.module,
+        &wrinkle_compiler::back::wgsl::Options::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("past the 127"), "{err}");
+    let o = wrinkle(&["eval", "-", "--at", "2.7,0.5"], Some(returns.as_bytes()));
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "2.7 0.5 1.5 0 3\n");
 
     // The deepest accepted program, through every command (the debug
     // binary: the stages' frames are largest there).
