@@ -347,6 +347,23 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                 let (Some(l), Some(h)) = (lo_v, hi_v) else {
                     continue;
                 };
+                // NaN would pass every comparison below (and let any value
+                // through the CLI's check); an infinite bound is no bound.
+                if let Some((bound, span)) = [(l, lo.span), (h, hi.span)]
+                    .into_iter()
+                    .find(|(b, _)| !b.is_finite())
+                {
+                    diags.push(Diagnostic::error(
+                        format!(
+                            "the range of param `{}` has a bound that is not a finite number ({})",
+                            p.name.name,
+                            params::format_bound(bound)
+                        ),
+                        span,
+                        "not finite",
+                    ));
+                    continue;
+                }
                 if l > h {
                     diags.push(Diagnostic::error(
                         format!(
@@ -365,7 +382,7 @@ fn check_params(files: &[ParsedFile<'_>], globals: &mut Globals, diags: &mut Vec
                     ConstValue::Float(c) => c.iter().map(|x| f64::from(*x)).collect(),
                     ConstValue::Bool(_) => Vec::new(),
                 };
-                if comps.iter().any(|x| *x < l || *x > h) {
+                if comps.iter().any(|x| !(l..=h).contains(x)) {
                     diags.push(
                         Diagnostic::error(
                             format!(
