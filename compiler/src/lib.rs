@@ -376,10 +376,6 @@ pub fn compile_bytes(bytes: &[u8], file_name: &str) -> Result<Compiled, CompileE
     }
 }
 
-/// Compiles one `.bump` source: parse, check, lower, differentiate, optimise.
-///
-/// `file_name` only names the file in diagnostics. A leading byte-order
-/// mark is ignored. Every problem is a diagnostic in the error, never a panic.
 /// The error for a source over [`MAX_SOURCE_BYTES`] (`size` says how large:
 /// `"5242880 bytes"`), at 1:1 of `file_name`, for callers that refuse a
 /// file before reading it whole, as `compile` itself says it.
@@ -395,6 +391,10 @@ pub fn source_too_large(file_name: &str, size: &str) -> CompileError {
     }
 }
 
+/// Compiles one `.bump` source: parse, check, lower, differentiate, optimise.
+///
+/// `file_name` only names the file in diagnostics. A leading byte-order
+/// mark is ignored. Every problem is a diagnostic in the error, never a panic.
 pub fn compile(source: &str, file_name: &str) -> Result<Compiled, CompileError> {
     let source = source.strip_prefix('\u{feff}').unwrap_or(source);
     let mut sources = SourceMap::new(file_name, source);

@@ -693,15 +693,14 @@ fn analyse_with(
     let mut calls = Vec::with_capacity(decls.len());
     for (id, decl) in decls.iter().enumerate() {
         let from_prelude = globals.fns.get(id).is_some_and(|d| d.from_prelude);
-        if shadow_conflict && from_prelude {
-            // The conflict is reported at the user's definition; the errors
-            // it causes in prelude bodies would only point at hidden code.
-            let (body, c) = check_body(globals, decl, &mut Vec::new());
-            bodies.push(body);
-            calls.push(c);
-            continue;
-        }
-        let (body, c) = check_body(globals, decl, &mut diags);
+        // The conflict is reported at the user's definition; the errors it
+        // causes in prelude bodies would only point at hidden code.
+        let sink = if shadow_conflict && from_prelude {
+            &mut Vec::new()
+        } else {
+            &mut diags
+        };
+        let (body, c) = check_body(globals, decl, sink);
         bodies.push(body);
         calls.push(c);
     }
