@@ -496,11 +496,8 @@ pub fn is_source_file(source: &str, output: &Path) -> bool {
 pub fn same_file(a: &Path, b: &Path) -> bool {
     let resolved = |p: &Path| {
         p.canonicalize().ok().or_else(|| {
-            let folder = match p.parent() {
-                Some(f) if !f.as_os_str().is_empty() => f,
-                _ => Path::new("."),
-            };
-            Some(folder.canonicalize().ok()?.join(p.file_name()?))
+            let folder = wrinkle_runtime::output::folder_of(p).canonicalize().ok()?;
+            Some(folder.join(p.file_name()?))
         })
     };
     a == b || matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y)

@@ -160,10 +160,7 @@ fn outputs(args: &BakeArgs) -> Result<Vec<(Output, &Path)>, String> {
                 a.display()
             ));
         }
-        let folder = match a.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
+        let folder = wrinkle_runtime::output::folder_of(a);
         if !folder.is_dir() {
             return Err(format!(
                 "error: cannot write {}: the folder {} does not exist",

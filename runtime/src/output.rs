@@ -32,6 +32,14 @@ impl<E: std::fmt::Display> std::fmt::Display for OutputError<E> {
     }
 }
 
+/// The folder `path` is in: its parent, or `.` for a bare file name.
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
 /// Creates or replaces `path` with what `write` produces: through a
 /// temporary file in the same folder and a rename when `path` is (or will
 /// be) a regular file, so readers never see a partial file and a failure
@@ -43,10 +51,7 @@ pub fn write_atomically<E>(
 ) -> Result<(), OutputError<E>> {
     let io = |e: std::io::Error| OutputError::Io(e.to_string());
     let target = resolve_links(path);
-    let folder = match target.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let folder = folder_of(&target);
     if !folder.is_dir() {
         let why = if folder.exists() {
             "is not a folder"

@@ -60,10 +60,7 @@ pub fn watch(
             ))
         })?
         .to_owned();
-    let folder = match config.input.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let folder = crate::output::folder_of(&config.input).to_path_buf();
     let (tx, rx) = mpsc::channel();
     let mut watcher = notify::recommended_watcher(tx)
         .map_err(|e| PreviewError::Io(format!("cannot watch {}: {e}", folder.display())))?;
