@@ -550,7 +550,8 @@ fn wgsl_param_fields(naga_module: &naga::Module, params_type: &str) -> Vec<Strin
 /// The header comment (`//` lines, valid in every text target): the source,
 /// the exports, the params' layout and the bake kernel's bindings.
 /// `wgsl_fields` are the params struct's member names in WGSL
-/// ([`wgsl_param_fields`]); a param whose field is named differently says so.
+/// ([`wgsl_param_fields`], empty for other targets); a param whose field is
+/// named differently says so.
 fn header(module: &ir::Module, target: Target, opts: &Options, wgsl_fields: &[String]) -> String {
     let names = ExportNames::new(&opts.prefix);
     let source: String = if opts.source_name.is_empty() {
@@ -595,7 +596,7 @@ fn header(module: &ir::Module, target: Target, opts: &Options, wgsl_fields: &[St
         ));
         for (index, (param, offset)) in module.params.iter().zip(&layout.offsets).enumerate() {
             let field = match wgsl_fields.get(index) {
-                Some(field) if target == Target::Wgsl && *field != param.name => {
+                Some(field) if *field != param.name => {
                     format!(" (WGSL field `{field}`)")
                 }
                 _ => String::new(),
@@ -833,7 +834,13 @@ fn write_on_this_thread(
             return Ok(words.iter().flat_map(|w| w.to_le_bytes()).collect());
         }
     };
-    let fields = wgsl_param_fields(&naga_module, &names.params_type);
+    // Other targets name their fields their own way; the header claims
+    // nothing for them.
+    let fields = if target == Target::Wgsl {
+        wgsl_param_fields(&naga_module, &names.params_type)
+    } else {
+        Vec::new()
+    };
     let mut output = header(module, target, &opts, &fields);
     output.push_str(&text);
     Ok(output.into_bytes())
